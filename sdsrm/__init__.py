@@ -1,0 +1,16 @@
+"""sdsrm: stable dynamical systems on Riemannian manifolds (SDS-RM).
+
+A reference implementation of Saveriano, Abu-Dakka & Kyrki, "Learning stable robotic skills
+on Riemannian manifolds", Robotics and Autonomous Systems 169 (2023).
+
+>>> from sdsrm import SDSRM
+>>> from sdsrm.manifolds import UnitQuaternion
+>>> model = SDSRM(UnitQuaternion(), n_components=10).fit(demos, dt=0.03)   # doctest: +SKIP
+>>> path = model.rollout(demos[0][0], n_steps=200)                          # doctest: +SKIP
+"""
+
+from .model import NotFittedError, Reproduction, SDSRM
+from .preprocess import DemoError
+
+__all__ = ["SDSRM", "Reproduction", "NotFittedError", "DemoError"]
+__version__ = "0.1.0"

@@ -1,0 +1,123 @@
+"""Gaussian mixture regression with its analytic Jacobian (paper, Appendix A, eqs. 28-31).
+
+``y(x) = sum_k h_k(x) yhat_k(x)``, ``yhat_k(x) = mu^y_k + A_k (x - mu^x_k)`` with
+``A_k = Sigma^yx_k (Sigma^xx_k)^-1`` and ``h_k ∝ pi_k N(x | mu^x_k, Sigma^xx_k)``.
+
+Jacobian (the correct chain rule; the released MATLAB code transposes the outer product):
+``J(x) = sum_k [ h_k A_k + yhat_k (grad h_k)^T ]``,
+``grad h_k = h_k [ sum_i h_i P_i (x - mu^x_i) - P_k (x - mu^x_k) ]``, ``P_k = (Sigma^xx_k)^-1``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .gmm import Array, GaussianMixture
+
+_LOG_2PI = float(np.log(2.0 * np.pi))
+
+
+class GMR:
+    """Regression from a subset of a GMM's dimensions to another subset.
+
+    Parameters
+    ----------
+    gmm : GaussianMixture
+        A fitted joint mixture over ``D`` dimensions.
+    in_dims, out_dims : sequence of int
+        The input and output dimensions (indices into ``D``).
+    """
+
+    def __init__(self, gmm: GaussianMixture, in_dims: Sequence[int], out_dims: Sequence[int]) -> None:
+        gmm._check_fitted()
+        self._setup(gmm.weights_, gmm.means_, gmm.covariances_, in_dims, out_dims)
+
+    @classmethod
+    def from_parameters(
+        cls,
+        weights: ArrayLike,
+        means: ArrayLike,
+        covariances: ArrayLike,
+        in_dims: Sequence[int],
+        out_dims: Sequence[int],
+    ) -> GMR:
+        """Build a regressor from mixture parameters (``(K,)``, ``(K, D)``, ``(K, D, D)``)."""
+        self = cls.__new__(cls)
+        self._setup(weights, means, covariances, in_dims, out_dims)
+        return self
+
+    def _setup(
+        self,
+        weights: ArrayLike,
+        means: ArrayLike,
+        covariances: ArrayLike,
+        in_dims: Sequence[int],
+        out_dims: Sequence[int],
+    ) -> None:
+        w = np.asarray(weights, dtype=float)
+        mu = np.asarray(means, dtype=float)
+        cov = np.asarray(covariances, dtype=float)
+        i = np.asarray(in_dims, dtype=int)
+        o = np.asarray(out_dims, dtype=int)
+        sxx = cov[:, i[:, None], i[None, :]]
+        syx = cov[:, o[:, None], i[None, :]]
+        chol = np.linalg.cholesky(sxx)
+        self.precisions = np.linalg.inv(sxx)  # P_k, (K, d_in, d_in)
+        self.precisions = 0.5 * (self.precisions + np.swapaxes(self.precisions, 1, 2))
+        self.gains = syx @ self.precisions  # A_k, (K, d_out, d_in)
+        self.mu_in = mu[:, i]
+        self.mu_out = mu[:, o]
+        self.offsets = self.mu_out - np.einsum("kij,kj->ki", self.gains, self.mu_in)  # c_k
+        log_det = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=1, axis2=2)), axis=1)
+        self.log_weights = np.log(w) - 0.5 * (log_det + len(i) * _LOG_2PI)
+        self.d_in = len(i)
+        self.d_out = len(o)
+        # Stacked so that one matmul gives both P_k x and A_k x.
+        self._stack = np.concatenate([self.precisions, self.gains], axis=1).reshape(-1, self.d_in)
+        self._p_mu = np.einsum("kij,kj->ki", self.precisions, self.mu_in)
+
+    def _terms(self, x: Array) -> tuple[Array, Array, Array]:
+        """Responsibilities ``h (B, K)``, ``P_k (x - mu_k)`` ``(B, K, d_in)`` and ``yhat_k (B, K, d_out)``."""
+        k = self.log_weights.shape[0]
+        lin = (x @ self._stack.T).reshape(x.shape[0], k, self.d_in + self.d_out)
+        pd = lin[:, :, : self.d_in] - self._p_mu[None]
+        yk = lin[:, :, self.d_in :] + self.offsets[None]
+        diff = x[:, None, :] - self.mu_in[None]
+        log_h = self.log_weights[None] - 0.5 * np.einsum("bki,bki->bk", diff, pd)
+        log_h -= np.max(log_h, axis=1, keepdims=True)
+        h = np.exp(log_h)
+        h /= np.sum(h, axis=1, keepdims=True)
+        return h, pd, yk
+
+    def predict(self, x: ArrayLike) -> Array:
+        """Conditional mean; ``x`` shape ``(..., d_in)`` -> ``(..., d_out)``."""
+        x = np.asarray(x, dtype=float)
+        flat = x.reshape(-1, self.d_in)
+        h, _, yk = self._terms(flat)
+        y = np.einsum("bk,bki->bi", h, yk)
+        return y.reshape(*x.shape[:-1], self.d_out)
+
+    def predict_with_jacobian(self, x: ArrayLike) -> tuple[Array, Array]:
+        """Conditional mean and its Jacobian.
+
+        Parameters
+        ----------
+        x : array, shape (..., d_in)
+
+        Returns
+        -------
+        y : array, shape (..., d_out)
+        jac : array, shape (..., d_out, d_in)
+            ``d y_i / d x_j``.
+        """
+        x = np.asarray(x, dtype=float)
+        flat = x.reshape(-1, self.d_in)
+        h, pd, yk = self._terms(flat)
+        y = np.einsum("bk,bki->bi", h, yk)
+        mean_pd = np.einsum("bk,bkj->bj", h, pd)
+        grad_h = h[:, :, None] * (mean_pd[:, None, :] - pd)  # (B, K, d_in)
+        jac = np.einsum("bk,kij->bij", h, self.gains) + np.einsum("bki,bkj->bij", yk, grad_h)
+        return y.reshape(*x.shape[:-1], self.d_out), jac.reshape(*x.shape[:-1], self.d_out, self.d_in)

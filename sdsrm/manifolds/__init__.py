@@ -1,0 +1,32 @@
+"""Riemannian manifolds used by SDS-RM (see :mod:`sdsrm.manifolds.base` for the conventions)."""
+
+from .base import Manifold
+from .euclidean import Euclidean
+from .quaternion import (
+    UnitQuaternion,
+    quat_conjugate,
+    quat_exp,
+    quat_from_matrix,
+    quat_log,
+    quat_multiply,
+    quat_to_matrix,
+)
+from .spd import SPD, mandel, mandel_inverse, sym_function
+from .sphere import Sphere
+
+__all__ = [
+    "Manifold",
+    "Euclidean",
+    "Sphere",
+    "UnitQuaternion",
+    "SPD",
+    "mandel",
+    "mandel_inverse",
+    "sym_function",
+    "quat_multiply",
+    "quat_conjugate",
+    "quat_exp",
+    "quat_log",
+    "quat_from_matrix",
+    "quat_to_matrix",
+]

@@ -1,0 +1,682 @@
+"""SDS-RM: stable dynamical systems on Riemannian manifolds (Saveriano, Abu-Dakka & Kyrki 2023).
+
+The estimator works in a **chart**: coordinates ``c`` of the tangent space at the goal
+(``c = Log_g(x)``, the released code's choice and the default) or of one fixed tangent space
+(the "Lie algebra", ``c = Log_e(x) - Log_e(g)``, for the paper's Section 5.4 comparison). In
+the chart the goal is the origin, the base DS (eq. 8) is ``da/dt = -k a`` (exactly so in the
+goal chart, where geodesics to the goal are straight lines), discretised as eq. 13:
+``a_{l+1} = (1 - k dt) a_l``.
+
+A GMM on the pairs (base coordinates, demonstration coordinates) gives the diffeomorphism
+``psi`` by GMR; ``psi(0) = 0`` holds exactly (one component's mean is pinned to the origin
+through EM, and the tiny remaining offset ``GMR(0)`` is subtracted).
+
+Reproduction (eq. 11), ``db/dt = -k J_psi(a) a`` with ``a = psi^-1(b)``. A GMR is not a global
+diffeomorphism, so ``psi^-1`` may not exist far from the demonstrations. The state is therefore
+the pair ``(a, r)``: ``a = argmin |psi(a) - b|`` (an exact Newton inverse where one exists, so
+``r = b - psi(a) = 0``) and the residual ``r``, which decays at the base rate:
+
+``b(t) = psi(a(t)) + r(t)``,  ``da/dt = -k a``,  ``dr/dt = -k r``.
+
+Where ``psi`` is invertible this is exactly eq. 11; everywhere, ``a -> 0`` and ``r -> 0``
+exponentially, so ``b -> psi(0) = 0``: the goal, from any start, and the first sample is the
+start itself. Closed loop means the state is re-read from a measurement
+(:meth:`Reproduction.step`): when the measured point differs from the predicted one (a push),
+``(a, r)`` is re-anchored on it by a Newton solve warm-started at the current ``a``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .gmm import GaussianMixture
+from .gmr import GMR
+from .manifolds import SPD, Euclidean, Manifold, Sphere, UnitQuaternion
+from .manifolds.base import Array
+from .preprocess import DemoError, align_to_goal, make_quaternions_continuous, validate_demos
+
+TangentSpace = Literal["goal", "fixed"]
+Inverse = Literal["newton", "gmr"]
+Mode = Literal["closed_loop", "open_loop"]
+
+#: Default gain: the base state shrinks to this fraction of its start over a demonstration.
+BASE_DECAY_AT_END = 0.01
+#: Residual (in standardised units) below which the Newton inverse counts as exact.
+INVERSE_TOL = 1e-10
+#: Points closer than this (rad) to the antipode of the goal are rejected on spheres.
+ANTIPODE_MARGIN = 1e-6
+
+
+class NotFittedError(ValueError):
+    """A method that needs a fitted model was called before :meth:`SDSRM.fit`."""
+
+
+def manifold_to_spec(manifold: Manifold) -> dict[str, object]:
+    """A JSON-able description of a manifold (for saving)."""
+    if isinstance(manifold, UnitQuaternion):
+        return {"type": "UnitQuaternion"}
+    for cls in (Sphere, SPD, Euclidean):
+        if isinstance(manifold, cls):
+            return {"type": cls.__name__, "n": manifold.n}  # type: ignore[attr-defined]
+    raise ValueError(f"cannot save a model on {manifold!r}")
+
+
+def manifold_from_spec(spec: dict[str, object]) -> Manifold:
+    """Inverse of :func:`manifold_to_spec`."""
+    kind = spec.get("type")
+    if kind == "UnitQuaternion":
+        return UnitQuaternion()
+    table = {"Sphere": Sphere, "SPD": SPD, "Euclidean": Euclidean}
+    if kind not in table:
+        raise ValueError(f"unknown manifold type {kind!r} in saved model; expected one of {sorted(table) + ['UnitQuaternion']}")
+    return table[kind](int(spec["n"]))  # type: ignore[arg-type]
+
+
+class SDSRM:
+    """Stable dynamical system on a Riemannian manifold learned from demonstrations.
+
+    Parameters
+    ----------
+    manifold : Manifold
+        Where the demonstrations live (Euclidean, UnitQuaternion, Sphere, SPD).
+    n_components : int
+        Gaussians of the diffeomorphism (the paper: 10).
+    gain : float, optional
+        Base DS gain ``k`` (1/s). Default: ``ln(1/0.01) / T`` with ``T`` the mean duration of the
+        demonstrations, so the base state shrinks to 1 % over a demonstration (the released code
+        uses ``L dt / 5``, which leaves 16 %).
+    tangent_space : {"goal", "fixed"}
+        Chart: the tangent space at the goal, or one fixed tangent space at
+        ``manifold.identity()`` (the Lie algebra).
+    inverse : {"newton", "gmr"}
+        ``psi^-1``: an exact Newton (Gauss-Newton/Levenberg-Marquardt) solve of ``psi(a) = b``,
+        or the swapped GMR of eq. 17 (approximate; the residual is then carried as ``r``).
+    reg : float
+        Covariance regulariser of EM, on standardised data.
+    max_iter, tol : int, float
+        EM stopping rule.
+    seed : int
+        Seed of the GMM initialisation.
+    identity_reg : float
+        Variance of the correlated noise ``(n, n)`` added to the joint covariances (standardised
+        units): the map tends to the identity in directions the demonstrations do not span.
+    inverse_prior : float
+        Weight ``mu`` of the prior in the Newton inverse (see :meth:`psi_inverse`); 0 is the
+        exact inverse.
+
+    Attributes
+    ----------
+    goal_ : array, shape point_shape
+        The goal of the training data (after alignment).
+    gain_ : float
+        The base gain in use.
+    dt_ : float
+        The sampling time of the training data.
+    train_time_ : float
+        Wall time of pre-processing and fitting (s).
+    """
+
+    def __init__(
+        self,
+        manifold: Manifold,
+        n_components: int = 10,
+        *,
+        gain: float | None = None,
+        tangent_space: TangentSpace = "goal",
+        inverse: Inverse = "newton",
+        reg: float = 1e-6,
+        max_iter: int = 100,
+        tol: float = 1e-8,
+        seed: int = 0,
+        inverse_prior: float = 10.0,
+        identity_reg: float = 1e-3,
+    ) -> None:
+        if not isinstance(manifold, Manifold):
+            raise TypeError(f"manifold must be an sdsrm.manifolds.Manifold, got {type(manifold).__name__}")
+        if int(n_components) < 1:
+            raise ValueError(f"n_components must be >= 1, got {n_components}")
+        if tangent_space not in ("goal", "fixed"):
+            raise ValueError(f"tangent_space must be 'goal' or 'fixed', got {tangent_space!r}")
+        if inverse not in ("newton", "gmr"):
+            raise ValueError(f"inverse must be 'newton' or 'gmr', got {inverse!r}")
+        if gain is not None and not (np.isfinite(gain) and gain > 0):
+            raise ValueError(f"gain must be a positive number, got {gain}")
+        self.manifold = manifold
+        self.n_components = int(n_components)
+        self.gain = gain
+        self.tangent_space: TangentSpace = tangent_space
+        self.inverse: Inverse = inverse
+        self.reg = float(reg)
+        self.max_iter = int(max_iter)
+        self.tol = float(tol)
+        self.seed = int(seed)
+        self.inverse_prior = float(inverse_prior)
+        self.identity_reg = float(identity_reg)
+
+    # ------------------------------------------------------------------------ fitting
+    def fit(self, demos: list[ArrayLike], dt: float, goal: ArrayLike | None = None) -> SDSRM:
+        """Learn the skill.
+
+        Parameters
+        ----------
+        demos : list of array, shape (L_d, *point_shape)
+            Demonstrations; lengths may differ. Unit quaternions are made sign-continuous and
+            demonstrations whose ends differ are brought to one goal.
+        dt : float
+            Sampling time (s).
+        goal : array, shape point_shape, optional
+            The common goal; default the mean of the demonstrations' end points.
+
+        Returns
+        -------
+        SDSRM
+            ``self``.
+        """
+        start = time.perf_counter()
+        if not (isinstance(dt, (int, float, np.floating)) and np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a positive number, got {dt!r}")
+        m = self.manifold
+        clean = validate_demos(m, demos)
+        if isinstance(m, UnitQuaternion):
+            clean = [make_quaternions_continuous(d) for d in clean]
+            # q and -q are one rotation: put every demo in the hemisphere of the first one's end.
+            clean = [d if np.dot(d[-1], clean[0][-1]) >= 0 else -d for d in clean]
+        if goal is not None:
+            goal = validate_demos(m, [np.stack([goal, goal])])[0][0]
+        clean, g = align_to_goal(m, clean, goal)
+        self.goal_ = g
+        self._goal = g.copy()
+        self._update_chart()
+        coords = [self._to_chart_checked(d, what="demo", index=i) for i, d in enumerate(clean)]
+
+        n_total = sum(len(c) for c in coords)
+        if self.n_components > n_total:
+            raise ValueError(
+                f"n_components={self.n_components} is more than the {n_total} samples of the "
+                f"demonstrations; use at most {n_total}"
+            )
+        durations = [(len(c) - 1) * dt for c in coords]
+        k = self.gain if self.gain is not None else float(np.log(1.0 / BASE_DECAY_AT_END) / np.mean(durations))
+        if k * dt >= 1.0:
+            raise ValueError(f"gain * dt = {k * dt:.3g} must be < 1 for the discrete base DS (eq. 13)")
+        self.gain_ = float(k)
+        self.dt_ = float(dt)
+
+        # Base trajectories (eq. 13) from each demonstration's first point.
+        base = [c[0][None, :] * (1.0 - k * dt) ** np.arange(len(c))[:, None] for c in coords]
+        a = np.concatenate(base)
+        b = np.concatenate(coords)
+        scale = float(np.sqrt(np.mean(b * b)))
+        if not scale > 0.0:
+            raise DemoError("the demonstrations do not move: every sample is at the goal")
+        self.scale_ = scale
+        d = m.dim
+        # Regularise with correlated noise on (a, b) as well as a small independent term: where the
+        # data say nothing (directions the few demonstrations do not span), the regression then
+        # tends to the identity instead of collapsing, so psi stays invertible there.
+        eye = np.eye(d)
+        reg_matrix = self.identity_reg * np.block([[eye, eye], [eye, eye]]) + self.reg * np.eye(2 * d)
+        gmm = GaussianMixture(self.n_components, reg=reg_matrix, max_iter=self.max_iter, tol=self.tol, seed=self.seed)
+        gmm.fit(np.concatenate([a, b], axis=1) / scale, pinned={self.n_components - 1: np.zeros(2 * d)})
+        self._set_mixture(gmm.weights_, gmm.means_, gmm.covariances_)
+        self.n_iter_ = gmm.n_iter_
+        self.train_time_ = time.perf_counter() - start
+        return self
+
+    def _set_mixture(self, weights: Array, means: Array, covariances: Array) -> None:
+        d = self.manifold.dim
+        self.weights_, self.means_, self.covariances_ = weights, means, covariances
+        self._forward = GMR.from_parameters(weights, means, covariances, range(d), range(d, 2 * d))
+        self._backward = GMR.from_parameters(weights, means, covariances, range(d, 2 * d), range(d))
+        zero = np.zeros(d)
+        self._forward_offset = self._forward.predict(zero)
+        self._backward_offset = self._backward.predict(zero)
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "_forward"):
+            raise NotFittedError("this SDSRM model is not fitted yet; call fit(demos, dt) first")
+
+    # -------------------------------------------------------------------------- chart
+    @property
+    def goal(self) -> Array:
+        """The point the skill converges to; set it to switch goals (Section 5.3)."""
+        self._check_fitted()
+        return self._goal.copy()
+
+    @goal.setter
+    def goal(self, new_goal: ArrayLike) -> None:
+        self._check_fitted()
+        g = np.asarray(new_goal, dtype=float)
+        if g.shape != self.manifold.point_shape:
+            raise ValueError(f"goal has shape {g.shape}; expected {self.manifold.point_shape}")
+        viol = float(self.manifold.violation(g))
+        tol = 1e-6 if isinstance(self.manifold, Sphere) else self.manifold.default_atol
+        if not viol <= tol:
+            raise ValueError(f"goal is not on {self.manifold!r} (deviation {viol:.3g})")
+        g = self.manifold.projection(g)
+        if isinstance(self.manifold, UnitQuaternion) and np.dot(g, self.goal_) < 0:
+            g = -g  # the same rotation, on the side the skill was learned
+        self._goal = g
+        self._update_chart()
+
+    def _update_chart(self) -> None:
+        m = self.manifold
+        if self.tangent_space == "goal":
+            # Coordinates at the new goal, transported into the training goal's tangent space.
+            self._to_model = m.transport_matrix(self._goal, self.goal_)
+            self._from_model = np.linalg.inv(self._to_model)
+        else:
+            self._origin = m.identity()
+            self._goal_coords = m.log_coords(self._origin, self._goal)
+
+    def to_chart(self, x: ArrayLike) -> Array:
+        """Chart coordinates (the learned map's space); ``(..., *point_shape)`` -> ``(..., dim)``."""
+        x = np.asarray(x, dtype=float)
+        m = self.manifold
+        if self.tangent_space == "goal":
+            return m.log_coords(self._goal, x) @ self._to_model.T
+        return m.log_coords(self._origin, x) - self._goal_coords
+
+    def from_chart(self, c: ArrayLike) -> Array:
+        """Inverse of :meth:`to_chart`; ``(..., dim)`` -> ``(..., *point_shape)``."""
+        c = np.asarray(c, dtype=float)
+        m = self.manifold
+        if self.tangent_space == "goal":
+            return m.exp_coords(self._goal, c @ self._from_model.T)
+        return m.exp_coords(self._origin, c + self._goal_coords)
+
+    def _to_chart_checked(self, x: Array, what: str, index: int | None = None) -> Array:
+        """:meth:`to_chart` that rejects points at the antipode of the goal (spheres)."""
+        c = self.to_chart(x)
+        if isinstance(self.manifold, Sphere):
+            flat_x = x.reshape(-1, *self.manifold.point_shape)
+            ref = self._goal if self.tangent_space == "goal" else self._origin
+            angle = np.atleast_1d(self.manifold.dist(ref[None], flat_x))
+            bad = angle > np.pi - ANTIPODE_MARGIN
+            if np.any(bad):
+                j = int(np.argmax(bad))
+                where = f"{what} {index}, sample {j}" if index is not None else f"{what} {j}"
+                centre = "goal" if self.tangent_space == "goal" else "base point of the fixed tangent space"
+                raise ValueError(
+                    f"{where} is antipodal to the {centre} (angle {angle[j]:.6f} rad); the logarithmic "
+                    "map is undefined there"
+                )
+        return c
+
+    # ----------------------------------------------------------------- the diffeomorphism
+    def psi(self, a: ArrayLike) -> Array:
+        """The learned diffeomorphism ``psi`` in chart coordinates; ``(..., dim)`` -> ``(..., dim)``."""
+        self._check_fitted()
+        a = np.asarray(a, dtype=float)
+        return self.scale_ * (self._forward.predict(a / self.scale_) - self._forward_offset)
+
+    def psi_with_jacobian(self, a: ArrayLike) -> tuple[Array, Array]:
+        """``psi(a)`` and ``J_psi(a)``; shapes ``(..., dim)`` and ``(..., dim, dim)``."""
+        self._check_fitted()
+        y, jac = self._forward.predict_with_jacobian(np.asarray(a, dtype=float) / self.scale_)
+        return self.scale_ * (y - self._forward_offset), jac
+
+    def psi_inverse_gmr(self, b: ArrayLike) -> Array:
+        """The swapped-GMR approximation of ``psi^-1`` (eq. 17); exact at 0."""
+        self._check_fitted()
+        b = np.asarray(b, dtype=float)
+        return self.scale_ * (self._backward.predict(b / self.scale_) - self._backward_offset)
+
+    def psi_inverse(self, b: ArrayLike, prior: ArrayLike | None = None, max_iter: int = 50) -> tuple[Array, Array]:
+        """The base state ``a`` for the point ``b`` and the residual ``b - psi(a)``.
+
+        With ``inverse="newton"``, ``a`` minimises ``|psi(a) - b|^2 + mu |a - prior|^2`` in
+        standardised units (``mu = inverse_prior``), by damped Gauss-Newton started from the
+        prior and from the swapped-GMR guess, keeping the better. With ``mu = 0`` this is the
+        exact inverse wherever ``psi`` is invertible (residual below ``1e-10`` of the data
+        scale). A small ``mu`` keeps ``a`` near the prior where ``psi`` compresses (its
+        Jacobian is nearly singular) instead of jumping along a flat direction; the residual
+        carries the rest, so the reproduction still starts exactly at ``b``. With
+        ``inverse="gmr"`` it is the swapped GMR of eq. 17 and its residual.
+
+        Parameters
+        ----------
+        b : array, shape (..., dim)
+        prior : array, shape (..., dim), optional
+            Where ``a`` is expected: the current state when re-anchoring; default ``b`` itself
+            (``psi`` is close to the identity at the demonstrations' starts, where ``a_1 = b_1``).
+
+        Returns
+        -------
+        a, residual : array, shape (..., dim)
+        """
+        self._check_fitted()
+        b = np.asarray(b, dtype=float)
+        shape = b.shape
+        flat = b.reshape(-1, self.manifold.dim) / self.scale_
+        guess_gmr = self._backward.predict(flat) - self._backward_offset
+        if self.inverse == "gmr":
+            a = guess_gmr
+        else:
+            target = flat + self._forward_offset
+            pri = flat if prior is None else np.asarray(prior, dtype=float).reshape(-1, self.manifold.dim) / self.scale_
+            a, cost = self._newton(target, pri.copy(), pri, max_iter)
+            todo = np.flatnonzero(cost > INVERSE_TOL**2)
+            if todo.size:
+                a2, cost2 = self._newton(target[todo], guess_gmr[todo], pri[todo], max_iter)
+                better = cost2 < cost[todo]
+                a[todo[better]] = a2[better]
+        a_chart = (a * self.scale_).reshape(shape)
+        return a_chart, b - self.psi(a_chart)
+
+    def _newton(self, target: Array, a0: Array, prior: Array, max_iter: int) -> tuple[Array, Array]:
+        """Damped Gauss-Newton on ``|G(a) - target|^2 + mu |a - prior|^2``, batched ``(B, d)``."""
+        fwd = self._forward
+        mu = self.inverse_prior
+        a = a0.copy()
+        y, jac = fwd.predict_with_jacobian(a)
+        res = y - target
+        cost = np.einsum("bi,bi->b", res, res) + mu * np.einsum("bi,bi->b", a - prior, a - prior)
+        lam = np.full(a.shape[0], 1e-9)
+        eye = np.eye(a.shape[1])
+        # Keeps the normal equations solvable where J_psi is singular and mu = 0.
+        lam_floor = 1e-12 * (1.0 + np.einsum("bij,bij->b", jac, jac))
+        grad_tol = INVERSE_TOL**2
+        for _ in range(max_iter):
+            active = np.flatnonzero((cost > INVERSE_TOL**2) & (lam < 1e8))
+            if active.size == 0:
+                break
+            j = jac[active]
+            jt = np.swapaxes(j, 1, 2)
+            grad = (jt @ res[active][:, :, None])[:, :, 0] + mu * (a[active] - prior[active])
+            lhs = jt @ j + (lam[active] + mu + lam_floor[active])[:, None, None] * eye
+            step = -np.linalg.solve(lhs, grad[:, :, None])[:, :, 0]
+            # Cap the step: a GMR is only trustworthy about one data scale away.
+            norm = np.linalg.norm(step, axis=1, keepdims=True)
+            step *= np.minimum(1.0, 1.0 / np.maximum(norm, 1e-300))
+            a_new = a[active] + step
+            y_new, jac_new = fwd.predict_with_jacobian(a_new)
+            res_new = y_new - target[active]
+            dev = a_new - prior[active]
+            cost_new = np.einsum("bi,bi->b", res_new, res_new) + mu * np.einsum("bi,bi->b", dev, dev)
+            ok = cost_new < cost[active]
+            stalled = np.einsum("bi,bi->b", step, step) < grad_tol
+            idx = active[ok]
+            a[idx], jac[idx], res[idx], cost[idx] = a_new[ok], jac_new[ok], res_new[ok], cost_new[ok]
+            lam[idx] = np.maximum(lam[idx] * 0.1, lam_floor[idx])
+            lam[active[~ok]] = lam[active[~ok]] * 10.0 + 1e-6
+            lam[active[stalled]] = np.inf  # converged to a minimum with a non-zero residual
+        return a, np.einsum("bi,bi->b", res, res)
+
+    # --------------------------------------------------------------------- reproduction
+    def velocity(self, x: ArrayLike) -> Array:
+        """The learned vector field (eq. 11) in chart coordinates.
+
+        Parameters
+        ----------
+        x : array, shape (..., *point_shape)
+
+        Returns
+        -------
+        array, shape (..., dim)
+            ``d b / dt`` in the coordinates of :meth:`to_chart`.
+        """
+        self._check_fitted()
+        c = self._to_chart_checked(np.asarray(x, dtype=float), what="point")
+        a, r = self.psi_inverse(c)
+        _, jac = self.psi_with_jacobian(a)
+        return -self.gain_ * (np.einsum("...ij,...j->...i", jac, a) + r)
+
+    def step(self, x: ArrayLike, dt: float | None = None) -> Array:
+        """One step of the closed-loop DS from ``x`` (eqs. 11-13); shape as ``x``."""
+        self._check_fitted()
+        dt = self._check_dt(dt)
+        c = self._to_chart_checked(np.asarray(x, dtype=float), what="point")
+        a, r = self.psi_inverse(c)
+        decay = 1.0 - self.gain_ * dt
+        return self.from_chart(self.psi(decay * a) + decay * r)
+
+    def start(self, x0: ArrayLike, mode: Mode = "closed_loop") -> Reproduction:
+        """A stateful reproduction from ``x0`` (shape ``(*batch, *point_shape)``) for online use."""
+        self._check_fitted()
+        return Reproduction(self, x0, mode)
+
+    def rollout(self, x0: ArrayLike, n_steps: int, dt: float | None = None, mode: Mode = "closed_loop") -> Array:
+        """Reproduce the skill from ``x0``.
+
+        Parameters
+        ----------
+        x0 : array, shape (*batch, *point_shape)
+            Start point(s); any leading batch axes are rolled out together, vectorised.
+        n_steps : int
+            Number of samples returned (including ``x0``).
+        dt : float, optional
+            Sampling time; default the training ``dt``. A smaller ``dt`` with proportionally
+            more steps reproduces the same motion more finely.
+        mode : {"closed_loop", "open_loop"}
+            ``closed_loop`` (default): the state ``(a, r)`` of eq. 11 from ``x0`` (the exact inverse
+            where it exists). ``open_loop``: the released scripts' form, ``a_0 = b_0`` and
+            ``b_{l+1} = psi(a_l) + dt J_psi(a_l)(-k a_l)``.
+
+        Returns
+        -------
+        array, shape (*batch, n_steps, *point_shape)
+            Row 0 is ``x0``.
+        """
+        self._check_fitted()
+        if int(n_steps) < 1:
+            raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+        n_steps = int(n_steps)
+        rep = Reproduction(self, x0, mode)
+        return rep.run(n_steps, self._check_dt(dt))
+
+    def _check_dt(self, dt: float | None) -> float:
+        if dt is None:
+            return self.dt_
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a positive number, got {dt!r}")
+        if self.gain_ * dt >= 1.0:
+            raise ValueError(f"gain * dt = {self.gain_ * dt:.3g} must be < 1; use a smaller dt")
+        return float(dt)
+
+    # --------------------------------------------------------------------- save / load
+    def save(self, path: str | Path) -> None:
+        """Save the fitted model to a portable ``.npz`` file (no pickle)."""
+        self._check_fitted()
+        config = {
+            "format": "sdsrm-model",
+            "version": 1,
+            "manifold": manifold_to_spec(self.manifold),
+            "n_components": self.n_components,
+            "gain": self.gain,
+            "tangent_space": self.tangent_space,
+            "inverse": self.inverse,
+            "reg": self.reg,
+            "max_iter": self.max_iter,
+            "tol": self.tol,
+            "seed": self.seed,
+            "inverse_prior": self.inverse_prior,
+            "identity_reg": self.identity_reg,
+            "gain_": self.gain_,
+            "dt_": self.dt_,
+            "scale_": self.scale_,
+        }
+        with open(path, "wb") as fh:
+            np.savez(fh, **self._arrays(), config=np.array(json.dumps(config)))
+
+    def _arrays(self) -> dict[str, Array]:
+        return {
+            "goal_train": self.goal_,
+            "goal": self._goal,
+            "weights": self.weights_,
+            "means": self.means_,
+            "covariances": self.covariances_,
+        }
+
+    @classmethod
+    def load(cls, path: str | Path) -> SDSRM:
+        """Load a model written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as data:
+            return cls.from_arrays({k: data[k] for k in data.files}, source=str(path))
+
+    @classmethod
+    def from_arrays(cls, data: dict[str, Array], source: str = "arrays", prefix: str = "") -> SDSRM:
+        """Rebuild a model from the arrays of :meth:`save` (keys optionally prefixed)."""
+        try:
+            config = json.loads(str(data[prefix + "config"]))
+        except KeyError:
+            raise ValueError(f"{source} is not an sdsrm model file (no '{prefix}config' entry)") from None
+        if config.get("format") != "sdsrm-model":
+            raise ValueError(f"{source} is not an sdsrm model file")
+        model = cls(
+            manifold_from_spec(config["manifold"]),
+            config["n_components"],
+            gain=config["gain"],
+            tangent_space=config["tangent_space"],
+            inverse=config["inverse"],
+            reg=config["reg"],
+            max_iter=config["max_iter"],
+            tol=config["tol"],
+            seed=config["seed"],
+            inverse_prior=config["inverse_prior"],
+            identity_reg=config["identity_reg"],
+        )
+        model.gain_ = float(config["gain_"])
+        model.dt_ = float(config["dt_"])
+        model.scale_ = float(config["scale_"])
+        model.goal_ = np.asarray(data[prefix + "goal_train"], dtype=float)
+        model._set_mixture(
+            np.asarray(data[prefix + "weights"], dtype=float),
+            np.asarray(data[prefix + "means"], dtype=float),
+            np.asarray(data[prefix + "covariances"], dtype=float),
+        )
+        model._goal = np.asarray(data[prefix + "goal"], dtype=float)
+        model._update_chart()
+        return model
+
+    def __repr__(self) -> str:
+        return (
+            f"SDSRM({self.manifold!r}, n_components={self.n_components}, tangent_space="
+            f"{self.tangent_space!r}, inverse={self.inverse!r})"
+        )
+
+
+class Reproduction:
+    """A stateful, batched reproduction of a fitted :class:`SDSRM` (see the module docstring).
+
+    Parameters
+    ----------
+    model : SDSRM
+    x0 : array, shape (*batch, *point_shape)
+    mode : {"closed_loop", "open_loop"}
+
+    Attributes
+    ----------
+    point : array, shape (*batch, *point_shape)
+        The current point.
+    velocity : array, shape (*batch, dim)
+        ``d b / dt`` at the current point, in chart coordinates.
+    """
+
+    def __init__(self, model: SDSRM, x0: ArrayLike, mode: Mode = "closed_loop", reanchor_tol: float = 1e-9) -> None:
+        if mode not in ("closed_loop", "open_loop"):
+            raise ValueError(f"mode must be 'closed_loop' or 'open_loop', got {mode!r}")
+        m = model.manifold
+        x0 = np.asarray(x0, dtype=float)
+        if x0.shape[x0.ndim - len(m.point_shape) :] != m.point_shape:
+            raise ValueError(f"start has shape {x0.shape}; expected (*batch, {', '.join(map(str, m.point_shape))})")
+        bad = ~np.isfinite(x0.reshape(-1, int(np.prod(m.point_shape)))).all(axis=1)
+        if np.any(bad):
+            raise ValueError(f"start {int(np.argmax(bad))} contains NaN or inf")
+        viol = np.atleast_1d(m.violation(x0))
+        tol = 1e-6 if isinstance(m, Sphere) else m.default_atol
+        if np.any(viol > tol):
+            j = int(np.argmax(viol > tol))
+            raise ValueError(f"start {j} is not on {m!r} (deviation {viol.reshape(-1)[j]:.3g})")
+        self.model = model
+        self.mode: Mode = mode
+        self.batch_shape = x0.shape[: x0.ndim - len(m.point_shape)]
+        self.reanchor_tol = float(reanchor_tol)
+        c0 = model._to_chart_checked(m.projection(x0), what="start").reshape(-1, m.dim)
+        if mode == "closed_loop":
+            self.a, self.r = model.psi_inverse(c0)
+        else:
+            self.a, self.r = c0.copy(), np.zeros_like(c0)
+        self.c = c0
+        self.point = x0.copy()
+        _, jac = model.psi_with_jacobian(self.a)
+        self.velocity = self._velocity(jac)
+
+    def _velocity(self, jac: Array) -> Array:
+        v = -self.model.gain_ * (np.einsum("bij,bj->bi", jac, self.a) + self.r)
+        return v.reshape(*self.batch_shape, self.model.manifold.dim)
+
+    def step(self, dt: float | None = None, measured: ArrayLike | None = None) -> Array:
+        """Advance one sample.
+
+        Parameters
+        ----------
+        dt : float, optional
+            Default the model's training ``dt``.
+        measured : array, shape (*batch, *point_shape), optional
+            The actually measured point (closed loop). Where it differs from the current point by
+            more than ``reanchor_tol`` (chart distance, in units of the data scale), the state is
+            re-anchored on it first.
+
+        Returns
+        -------
+        array, shape (*batch, *point_shape)
+            The next point.
+        """
+        model = self.model
+        dt = model._check_dt(dt)
+        if measured is not None and self.mode == "closed_loop":
+            self._reanchor(np.asarray(measured, dtype=float))
+        decay = 1.0 - model.gain_ * dt
+        if self.mode == "closed_loop":
+            self.a = decay * self.a
+            self.r = decay * self.r
+            y, jac = model.psi_with_jacobian(self.a)
+            self.c = y + self.r
+        else:
+            y, jac = model.psi_with_jacobian(self.a)
+            self.c = y + dt * np.einsum("bij,bj->bi", jac, -model.gain_ * self.a)
+            self.a = decay * self.a
+            _, jac = model.psi_with_jacobian(self.a)
+        self.velocity = self._velocity(jac)
+        self.point = model.from_chart(self.c).reshape(*self.batch_shape, *model.manifold.point_shape)
+        return self.point
+
+    def _reanchor(self, measured: Array) -> None:
+        model = self.model
+        c_meas = model._to_chart_checked(model.manifold.projection(measured), what="measured point").reshape(-1, model.manifold.dim)
+        moved = np.linalg.norm(c_meas - self.c, axis=1) > self.reanchor_tol * model.scale_
+        if not np.any(moved):
+            return
+        a_new, r_new = model.psi_inverse(c_meas[moved], prior=self.a[moved])
+        self.a[moved], self.r[moved], self.c[moved] = a_new, r_new, c_meas[moved]
+
+    def run(self, n_steps: int, dt: float) -> Array:
+        """``n_steps`` samples from the current state (row 0 the current point), vectorised.
+
+        The base state is known in closed form, ``a_l = (1 - k dt)^l a_0``, so every sample is
+        computed in one batched evaluation of ``psi``; the result equals ``n_steps - 1`` calls of
+        :meth:`step` (tested). It does not advance this object's state.
+        """
+        model = self.model
+        m = model.manifold
+        decay = (1.0 - model.gain_ * dt) ** np.arange(1, n_steps)[:, None, None]  # (n-1, 1, 1)
+        if n_steps > 1:
+            if self.mode == "closed_loop":
+                c = model.psi(decay * self.a[None]) + decay * self.r[None]
+            else:
+                a_prev = np.concatenate([self.a[None], decay[:-1] * self.a[None]])
+                y, jac = model.psi_with_jacobian(a_prev)
+                c = y + dt * np.einsum("nbij,nbj->nbi", jac, -model.gain_ * a_prev)
+            pts = model.from_chart(c)  # (n-1, B, *ps)
+            out = np.concatenate([self.point.reshape(1, -1, *m.point_shape), pts])
+        else:
+            out = self.point.reshape(1, -1, *m.point_shape)
+        out = np.moveaxis(out, 0, 1)  # (B, n, *ps)
+        return out.reshape(*self.batch_shape, n_steps, *m.point_shape)

@@ -1,0 +1,167 @@
+"""Contract tests every manifold must pass (hypothesis property tests)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from sdsrm.manifolds import (
+    SPD,
+    Euclidean,
+    Manifold,
+    Sphere,
+    UnitQuaternion,
+    mandel,
+    mandel_inverse,
+    quat_conjugate,
+    quat_exp,
+    quat_from_matrix,
+    quat_log,
+    quat_multiply,
+    quat_to_matrix,
+)
+
+MANIFOLDS = [Euclidean(3), Sphere(2), Sphere(3), UnitQuaternion(), SPD(2), SPD(3)]
+IDS = [repr(m) for m in MANIFOLDS]
+# Tangent vectors are kept below this norm so that log stays well inside its domain
+# (the injectivity radius of spheres is pi).
+MAX_NORM = 2.5
+
+coords = arrays(np.float64, 6, elements=st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False))
+
+
+def _point(m: Manifold, c: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
+    base = m.identity() if base is None else base
+    return m.exp_coords(base, _clip(c[: m.dim]))
+
+
+def _clip(c: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(c)
+    return c if n <= MAX_NORM / 2 else c * (MAX_NORM / 2 / n)
+
+
+def _close(a: np.ndarray, b: np.ndarray, tol: float = 1e-9) -> bool:
+    return bool(np.allclose(a, b, atol=tol, rtol=tol))
+
+
+@pytest.mark.parametrize("m", MANIFOLDS, ids=IDS)
+@settings(max_examples=60, deadline=None)
+@given(c1=coords, c2=coords)
+def test_exp_log_inverse(m: Manifold, c1: np.ndarray, c2: np.ndarray) -> None:
+    x = _point(m, c1)
+    y = _point(m, c2)
+    v = m.log(x, y)
+    assert _close(m.exp(x, v), y, 1e-8)
+    # log of exp for a tangent vector inside the injectivity radius
+    u = m.from_coords(x, _clip(c2[: m.dim]))
+    assert _close(m.log(x, m.exp(x, u)), u, 1e-8)
+    # coordinates round trip, and the coordinate maps agree with the ambient ones
+    assert _close(m.to_coords(x, m.from_coords(x, c1[: m.dim])), c1[: m.dim])
+    assert _close(m.log_coords(x, y), m.to_coords(x, v), 1e-9)
+    assert _close(m.exp_coords(x, m.log_coords(x, y)), y, 1e-8)
+    # distance is the norm of the log, symmetric, zero on the diagonal
+    assert np.isclose(m.dist(x, y), m.norm(x, v), atol=1e-9)
+    assert np.isclose(m.dist(x, y), m.dist(y, x), atol=1e-8)
+    assert m.dist(x, x) < 1e-7
+
+
+@pytest.mark.parametrize("m", MANIFOLDS, ids=IDS)
+@settings(max_examples=60, deadline=None)
+@given(c1=coords, c2=coords, c3=coords, c4=coords)
+def test_transport_keeps_inner_products(m: Manifold, c1, c2, c3, c4) -> None:
+    x = _point(m, c1)
+    y = _point(m, c2)
+    u = m.from_coords(x, c3[: m.dim])
+    v = m.from_coords(x, c4[: m.dim])
+    tu = m.transport(x, y, u)
+    tv = m.transport(x, y, v)
+    assert np.isclose(m.inner(y, tu, tv), m.inner(x, u, v), atol=1e-8, rtol=1e-8)
+    # the transported vectors are tangent at y: coordinates round-trip
+    assert _close(m.from_coords(y, m.to_coords(y, tu)), tu, 1e-8)
+    # transport along the geodesic maps its velocity to its velocity: Log_x(y) -> -Log_y(x)
+    assert _close(m.transport(x, y, m.log(x, y)), -m.log(y, x), 1e-7)
+    # transport_matrix agrees with transport
+    mat = m.transport_matrix(x, y)
+    assert _close(mat @ c3[: m.dim], m.to_coords(y, tu), 1e-8)
+
+
+@pytest.mark.parametrize("m", MANIFOLDS, ids=IDS)
+@settings(max_examples=30, deadline=None)
+@given(cs=arrays(np.float64, (5, 2, 6), elements=st.floats(-1.0, 1.0, allow_nan=False)))
+def test_batched_equals_looped_and_on_manifold(m: Manifold, cs: np.ndarray) -> None:
+    xs = np.stack([_point(m, c[0]) for c in cs])
+    ys = np.stack([_point(m, c[1]) for c in cs])
+    vs = m.log(xs, ys)
+    for fn, args in [
+        (m.log, (xs, ys)),
+        (m.exp, (xs, vs)),
+        (m.transport, (xs, ys, vs)),
+        (m.dist, (xs, ys)),
+        (m.log_coords, (xs, ys)),
+        (m.to_coords, (xs, vs)),
+    ]:
+        batched = fn(*args)
+        looped = np.stack([fn(*(a[i] for a in args)) for i in range(len(cs))])
+        assert _close(batched, looped, 1e-10), fn.__name__
+    out = m.exp(xs, vs)
+    assert np.all(m.violation(out) < 1e-10)
+    assert np.all(m.belongs(out))
+
+
+@pytest.mark.parametrize("m", MANIFOLDS, ids=IDS)
+def test_violation_flags_bad_points(m: Manifold) -> None:
+    x = m.identity()
+    assert m.violation(x) == 0.0
+    bad = np.full(m.point_shape, np.nan)
+    assert m.violation(bad) == np.inf
+    if isinstance(m, Sphere):
+        assert not m.belongs(2.0 * x)
+    if isinstance(m, SPD):
+        neg = -np.eye(m.n)
+        assert not m.belongs(neg)
+        asym = np.eye(m.n)
+        asym[0, -1] = 0.5
+        assert not m.belongs(asym)
+
+
+def test_unit_quaternion_conventions() -> None:
+    m = UnitQuaternion()
+    g = quat_exp(np.array([0.1, -0.4, 0.3]))
+    w = np.array([0.2, 0.1, -0.5])
+    # Exp_g(w) = exp(w) * g and Log_g(q) = log(q * conj(g)), half angle
+    assert np.allclose(m.exp_coords(g, w), quat_multiply(quat_exp(w), g))
+    assert np.allclose(m.log_coords(g, m.exp_coords(g, w)), w)
+    q = quat_exp(np.array([0.0, 0.0, 0.3]))
+    rot = quat_to_matrix(q)
+    angle = np.arccos((np.trace(rot) - 1) / 2)
+    assert np.isclose(angle, 2 * 0.3)  # the rotation angle is twice |log q|
+    assert np.allclose(quat_from_matrix(rot), q)
+    assert np.allclose(quat_log(quat_multiply(q, quat_conjugate(q))), 0.0)
+    # quaternions are (w, x, y, z): a rotation about z by 0.6 rad
+    assert np.allclose(rot[:2, :2], [[np.cos(0.6), -np.sin(0.6)], [np.sin(0.6), np.cos(0.6)]])
+
+
+def test_mandel_is_isometric() -> None:
+    rng = np.random.default_rng(0)
+    a = rng.normal(size=(4, 3, 3))
+    a = a + np.swapaxes(a, 1, 2)
+    v = mandel(a)
+    assert v.shape == (4, 6)
+    assert np.allclose(np.linalg.norm(v, axis=1), np.linalg.norm(a, axis=(1, 2)))
+    assert np.allclose(mandel_inverse(v), a)
+    assert np.allclose(mandel(np.array([[1.0, 2.0], [2.0, 3.0]])), [1.0, 3.0, 2.0 * np.sqrt(2.0)])
+    with pytest.raises(ValueError, match="Mandel vector of length 4"):
+        mandel_inverse(np.zeros(4))
+
+
+def test_mean_of_symmetric_points_is_the_centre() -> None:
+    m = Sphere(2)
+    c = np.array([0.3, -0.2])
+    x = m.exp_coords(m.identity(), np.stack([c, -c]))
+    assert np.allclose(m.mean(x), m.identity(), atol=1e-10)
+    spd = SPD(2)
+    a, b = np.diag([2.0, 1.0]), np.diag([0.5, 4.0])
+    assert np.allclose(spd.mean(np.stack([a, b])), np.diag([1.0, 2.0]), atol=1e-10)
