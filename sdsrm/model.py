@@ -49,6 +49,8 @@ Mode = Literal["closed_loop", "open_loop"]
 BASE_DECAY_AT_END = 0.01
 #: Residual (in standardised units) below which the Newton inverse counts as exact.
 INVERSE_TOL = 1e-10
+#: Standard deviation (standardised units) of the background identity component.
+BACKGROUND_STD = 3.0
 #: Points closer than this (rad) to the antipode of the goal are rejected on spheres.
 ANTIPODE_MARGIN = 1e-6
 
@@ -106,6 +108,10 @@ class SDSRM:
     identity_reg : float
         Variance of the correlated noise ``(n, n)`` added to the joint covariances (standardised
         units): the map tends to the identity in directions the demonstrations do not span.
+    background_weight : float
+        Prior of one broad Gaussian (std 3 data scales, at the origin) whose regression is the
+        identity: far from every demonstration, where a GMR would extrapolate one local
+        linear map without bound, ``psi`` tends to the identity, which is invertible.
     inverse_prior : float
         Weight ``mu`` of the prior in the Newton inverse (see :meth:`psi_inverse`); 0 is the
         exact inverse.
@@ -130,12 +136,13 @@ class SDSRM:
         gain: float | None = None,
         tangent_space: TangentSpace = "goal",
         inverse: Inverse = "newton",
-        reg: float = 1e-6,
+        reg: float = 1e-7,
         max_iter: int = 100,
         tol: float = 1e-8,
         seed: int = 0,
         inverse_prior: float = 10.0,
-        identity_reg: float = 1e-3,
+        identity_reg: float = 1e-6,
+        background_weight: float = 1e-4,
     ) -> None:
         if not isinstance(manifold, Manifold):
             raise TypeError(f"manifold must be an sdsrm.manifolds.Manifold, got {type(manifold).__name__}")
@@ -158,6 +165,7 @@ class SDSRM:
         self.seed = int(seed)
         self.inverse_prior = float(inverse_prior)
         self.identity_reg = float(identity_reg)
+        self.background_weight = float(background_weight)
 
     # ------------------------------------------------------------------------ fitting
     def fit(self, demos: list[ArrayLike], dt: float, goal: ArrayLike | None = None) -> SDSRM:
@@ -224,10 +232,21 @@ class SDSRM:
         reg_matrix = self.identity_reg * np.block([[eye, eye], [eye, eye]]) + self.reg * np.eye(2 * d)
         gmm = GaussianMixture(self.n_components, reg=reg_matrix, max_iter=self.max_iter, tol=self.tol, seed=self.seed)
         gmm.fit(np.concatenate([a, b], axis=1) / scale, pinned={self.n_components - 1: np.zeros(2 * d)})
-        self._set_mixture(gmm.weights_, gmm.means_, gmm.covariances_)
+        self._set_mixture(*self._with_background(gmm.weights_, gmm.means_, gmm.covariances_))
         self.n_iter_ = gmm.n_iter_
         self.train_time_ = time.perf_counter() - start
         return self
+
+    def _with_background(self, weights: Array, means: Array, covariances: Array) -> tuple[Array, Array, Array]:
+        """Append a broad identity component (see ``background_weight``)."""
+        if self.background_weight <= 0.0:
+            return weights, means, covariances
+        d = self.manifold.dim
+        eye = np.eye(d)
+        var = BACKGROUND_STD**2
+        cov = np.block([[var * eye, var * eye], [var * eye, (var + self.reg) * eye]])
+        w = np.append(weights * (1.0 - self.background_weight), self.background_weight)
+        return w, np.vstack([means, np.zeros(2 * d)]), np.concatenate([covariances, cov[None]])
 
     def _set_mixture(self, weights: Array, means: Array, covariances: Array) -> None:
         d = self.manifold.dim
@@ -498,6 +517,7 @@ class SDSRM:
             "seed": self.seed,
             "inverse_prior": self.inverse_prior,
             "identity_reg": self.identity_reg,
+            "background_weight": self.background_weight,
             "gain_": self.gain_,
             "dt_": self.dt_,
             "scale_": self.scale_,
@@ -541,6 +561,7 @@ class SDSRM:
             seed=config["seed"],
             inverse_prior=config["inverse_prior"],
             identity_reg=config["identity_reg"],
+            background_weight=config["background_weight"],
         )
         model.gain_ = float(config["gain_"])
         model.dt_ = float(config["dt_"])
