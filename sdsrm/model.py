@@ -51,6 +51,8 @@ BASE_DECAY_AT_END = 0.01
 INVERSE_TOL = 1e-10
 #: Standard deviation (standardised units) of the background identity component.
 BACKGROUND_STD = 3.0
+#: Newton stops when its step (standardised units) is shorter than this.
+STEP_TOL = 1e-9
 #: Points closer than this (rad) to the antipode of the goal are rejected on spheres.
 ANTIPODE_MARGIN = 1e-6
 
@@ -102,7 +104,9 @@ class SDSRM:
     reg : float
         Covariance regulariser of EM, on standardised data.
     max_iter, tol : int, float
-        EM stopping rule.
+        EM stopping rule. EM is stopped after 30 iterations by default: on the Riemannian LASA
+        benchmark more iterations did not lower the reproduction error (measured with
+        ``sdsrm-bench rlasa``), and they cost most of the training time.
     seed : int
         Seed of the GMM initialisation.
     identity_reg : float
@@ -137,7 +141,7 @@ class SDSRM:
         tangent_space: TangentSpace = "goal",
         inverse: Inverse = "newton",
         reg: float = 1e-7,
-        max_iter: int = 100,
+        max_iter: int = 30,
         tol: float = 1e-8,
         seed: int = 0,
         inverse_prior: float = 10.0,
@@ -374,16 +378,18 @@ class SDSRM:
         b = np.asarray(b, dtype=float)
         shape = b.shape
         flat = b.reshape(-1, self.manifold.dim) / self.scale_
-        guess_gmr = self._backward.predict(flat) - self._backward_offset
         if self.inverse == "gmr":
-            a = guess_gmr
+            a = self._backward.predict(flat) - self._backward_offset
         else:
             target = flat + self._forward_offset
             pri = flat if prior is None else np.asarray(prior, dtype=float).reshape(-1, self.manifold.dim) / self.scale_
             a, cost = self._newton(target, pri.copy(), pri, max_iter)
-            todo = np.flatnonzero(cost > INVERSE_TOL**2)
+            # With a prior the objective is dominated near it; without, psi may have several
+            # branches, so the swapped-GMR guess gets a second chance where no exact root was found.
+            todo = np.flatnonzero(cost > INVERSE_TOL**2) if self.inverse_prior == 0.0 else np.zeros(0, int)
             if todo.size:
-                a2, cost2 = self._newton(target[todo], guess_gmr[todo], pri[todo], max_iter)
+                guess_gmr = self._backward.predict(flat[todo]) - self._backward_offset
+                a2, cost2 = self._newton(target[todo], guess_gmr, pri[todo], max_iter)
                 better = cost2 < cost[todo]
                 a[todo[better]] = a2[better]
         a_chart = (a * self.scale_).reshape(shape)
@@ -401,7 +407,6 @@ class SDSRM:
         eye = np.eye(a.shape[1])
         # Keeps the normal equations solvable where J_psi is singular and mu = 0.
         lam_floor = 1e-12 * (1.0 + np.einsum("bij,bij->b", jac, jac))
-        grad_tol = INVERSE_TOL**2
         for _ in range(max_iter):
             active = np.flatnonzero((cost > INVERSE_TOL**2) & (lam < 1e8))
             if active.size == 0:
@@ -420,7 +425,7 @@ class SDSRM:
             dev = a_new - prior[active]
             cost_new = np.einsum("bi,bi->b", res_new, res_new) + mu * np.einsum("bi,bi->b", dev, dev)
             ok = cost_new < cost[active]
-            stalled = np.einsum("bi,bi->b", step, step) < grad_tol
+            stalled = np.einsum("bi,bi->b", step, step) < STEP_TOL**2
             idx = active[ok]
             a[idx], jac[idx], res[idx], cost[idx] = a_new[ok], jac_new[ok], res_new[ok], cost_new[ok]
             lam[idx] = np.maximum(lam[idx] * 0.1, lam_floor[idx])
