@@ -101,8 +101,11 @@ class SDSRM:
     inverse : {"newton", "gmr"}
         ``psi^-1``: an exact Newton (Gauss-Newton/Levenberg-Marquardt) solve of ``psi(a) = b``,
         or the swapped GMR of eq. 17 (approximate; the residual is then carried as ``r``).
-    reg : float
-        Covariance regulariser of EM, on standardised data.
+    reg : float or tuple of float
+        Covariance regulariser of EM, on standardised data. Given several, one model is fitted
+        per value and the one whose closed-loop rollouts reproduce the demonstrations best is
+        kept (``reg_``, scores in ``reg_scores_``): widely spread demonstrations (LASA) want a
+        tiny one, a few similar ones (a teacher's three) a larger one.
     max_iter, tol : int, float
         EM stopping rule. EM is stopped after 30 iterations by default: on the Riemannian LASA
         benchmark more iterations did not lower the reproduction error (measured with
@@ -140,7 +143,7 @@ class SDSRM:
         gain: float | None = None,
         tangent_space: TangentSpace = "goal",
         inverse: Inverse = "newton",
-        reg: float = 1e-7,
+        reg: float | tuple[float, ...] = (1e-7, 1e-4),
         max_iter: int = 30,
         tol: float = 1e-8,
         seed: int = 0,
@@ -163,7 +166,10 @@ class SDSRM:
         self.gain = gain
         self.tangent_space: TangentSpace = tangent_space
         self.inverse: Inverse = inverse
-        self.reg = float(reg)
+        regs = (reg,) if np.isscalar(reg) else tuple(reg)
+        if len(regs) == 0 or not all(np.isfinite(r) and r >= 0 for r in regs):
+            raise ValueError(f"reg must be a non-negative number or a tuple of them, got {reg!r}")
+        self.reg = reg if np.isscalar(reg) else tuple(float(r) for r in regs)
         self.max_iter = int(max_iter)
         self.tol = float(tol)
         self.seed = int(seed)
@@ -233,11 +239,33 @@ class SDSRM:
         # data say nothing (directions the few demonstrations do not span), the regression then
         # tends to the identity instead of collapsing, so psi stays invertible there.
         eye = np.eye(d)
-        reg_matrix = self.identity_reg * np.block([[eye, eye], [eye, eye]]) + self.reg * np.eye(2 * d)
-        gmm = GaussianMixture(self.n_components, reg=reg_matrix, max_iter=self.max_iter, tol=self.tol, seed=self.seed)
-        gmm.fit(np.concatenate([a, b], axis=1) / scale, pinned={self.n_components - 1: np.zeros(2 * d)})
-        self._set_mixture(*self._with_background(gmm.weights_, gmm.means_, gmm.covariances_))
-        self.n_iter_ = gmm.n_iter_
+        data = np.concatenate([a, b], axis=1) / scale
+        starts = np.stack([c[0] for c in coords])
+        n_max = max(len(c) for c in coords)
+        best = None
+        self.reg_scores_ = {}
+        for reg in (self.reg,) if np.isscalar(self.reg) else self.reg:
+            reg_matrix = self.identity_reg * np.block([[eye, eye], [eye, eye]]) + reg * np.eye(2 * d)
+            gmm = GaussianMixture(self.n_components, reg=reg_matrix, max_iter=self.max_iter, tol=self.tol, seed=self.seed)
+            gmm.fit(data, pinned={self.n_components - 1: np.zeros(2 * d)})
+            self.reg_ = float(reg)
+            self._set_mixture(*self._with_background(gmm.weights_, gmm.means_, gmm.covariances_))
+            if np.isscalar(self.reg):
+                break
+            # Several regularisers: keep the one that reproduces the demonstrations best (RMSE of
+            # the closed-loop rollouts from their starts, in the chart). Small ones fit well-spread
+            # data closely; larger ones keep a few similar demonstrations from being over-fitted.
+            paths = self.to_chart(self.rollout(self.from_chart(starts), n_max))
+            err = np.mean([np.mean(np.sum((p[: len(c)] - c) ** 2, axis=1)) for p, c in zip(paths, coords)])
+            self.reg_scores_[float(reg)] = float(np.sqrt(err))
+            if best is None or err < best[0]:
+                best = (err, float(reg), (self.weights_, self.means_, self.covariances_), gmm.n_iter_)
+        if best is not None:
+            _, self.reg_, mixture, n_iter = best
+            self._set_mixture(*mixture)
+        else:
+            n_iter = gmm.n_iter_
+        self.n_iter_ = n_iter
         self.train_time_ = time.perf_counter() - start
         return self
 
@@ -248,7 +276,7 @@ class SDSRM:
         d = self.manifold.dim
         eye = np.eye(d)
         var = BACKGROUND_STD**2
-        cov = np.block([[var * eye, var * eye], [var * eye, (var + self.reg) * eye]])
+        cov = np.block([[var * eye, var * eye], [var * eye, (var + self.reg_) * eye]])
         w = np.append(weights * (1.0 - self.background_weight), self.background_weight)
         return w, np.vstack([means, np.zeros(2 * d)]), np.concatenate([covariances, cov[None]])
 
@@ -461,10 +489,14 @@ class SDSRM:
         decay = 1.0 - self.gain_ * dt
         return self.from_chart(self.psi(decay * a) + decay * r)
 
-    def start(self, x0: ArrayLike, mode: Mode = "closed_loop") -> Reproduction:
-        """A stateful reproduction from ``x0`` (shape ``(*batch, *point_shape)``) for online use."""
+    def start(self, x0: ArrayLike, mode: Mode = "closed_loop", reanchor_tol: float | None = None) -> Reproduction:
+        """A stateful reproduction from ``x0`` (shape ``(*batch, *point_shape)``) for online use.
+
+        ``reanchor_tol`` is the chart distance between a measured and the predicted point above
+        which the state is re-read from the measurement (see :meth:`Reproduction.step`).
+        """
         self._check_fitted()
-        return Reproduction(self, x0, mode)
+        return Reproduction(self, x0, mode, reanchor_tol)
 
     def rollout(self, x0: ArrayLike, n_steps: int, dt: float | None = None, mode: Mode = "closed_loop") -> Array:
         """Reproduce the skill from ``x0``.
@@ -507,6 +539,11 @@ class SDSRM:
     # --------------------------------------------------------------------- save / load
     def save(self, path: str | Path) -> None:
         """Save the fitted model to a portable ``.npz`` file (no pickle)."""
+        with open(path, "wb") as fh:
+            np.savez(fh, **self.to_arrays())
+
+    def to_arrays(self, prefix: str = "") -> dict[str, Array]:
+        """Everything :meth:`from_arrays` needs, as plain arrays (keys prefixed by ``prefix``)."""
         self._check_fitted()
         config = {
             "format": "sdsrm-model",
@@ -526,18 +563,17 @@ class SDSRM:
             "gain_": self.gain_,
             "dt_": self.dt_,
             "scale_": self.scale_,
+            "reg_": self.reg_,
         }
-        with open(path, "wb") as fh:
-            np.savez(fh, **self._arrays(), config=np.array(json.dumps(config)))
-
-    def _arrays(self) -> dict[str, Array]:
-        return {
+        arrays = {
+            "config": np.array(json.dumps(config)),
             "goal_train": self.goal_,
             "goal": self._goal,
             "weights": self.weights_,
             "means": self.means_,
             "covariances": self.covariances_,
         }
+        return {prefix + k: v for k, v in arrays.items()}
 
     @classmethod
     def load(cls, path: str | Path) -> SDSRM:
@@ -571,6 +607,7 @@ class SDSRM:
         model.gain_ = float(config["gain_"])
         model.dt_ = float(config["dt_"])
         model.scale_ = float(config["scale_"])
+        model.reg_ = float(config["reg_"])
         model.goal_ = np.asarray(data[prefix + "goal_train"], dtype=float)
         model._set_mixture(
             np.asarray(data[prefix + "weights"], dtype=float),
@@ -605,7 +642,7 @@ class Reproduction:
         ``d b / dt`` at the current point, in chart coordinates.
     """
 
-    def __init__(self, model: SDSRM, x0: ArrayLike, mode: Mode = "closed_loop", reanchor_tol: float = 1e-9) -> None:
+    def __init__(self, model: SDSRM, x0: ArrayLike, mode: Mode = "closed_loop", reanchor_tol: float | None = None) -> None:
         if mode not in ("closed_loop", "open_loop"):
             raise ValueError(f"mode must be 'closed_loop' or 'open_loop', got {mode!r}")
         m = model.manifold
@@ -623,7 +660,7 @@ class Reproduction:
         self.model = model
         self.mode: Mode = mode
         self.batch_shape = x0.shape[: x0.ndim - len(m.point_shape)]
-        self.reanchor_tol = float(reanchor_tol)
+        self.reanchor_tol = 1e-9 * model.scale_ if reanchor_tol is None else float(reanchor_tol)
         c0 = model._to_chart_checked(m.projection(x0), what="start").reshape(-1, m.dim)
         if mode == "closed_loop":
             self.a, self.r = model.psi_inverse(c0)
@@ -647,7 +684,7 @@ class Reproduction:
             Default the model's training ``dt``.
         measured : array, shape (*batch, *point_shape), optional
             The actually measured point (closed loop). Where it differs from the current point by
-            more than ``reanchor_tol`` (chart distance, in units of the data scale), the state is
+            more than ``reanchor_tol`` (chart distance; default ``1e-9`` of the data scale), the state is
             re-anchored on it first.
 
         Returns
@@ -677,7 +714,7 @@ class Reproduction:
     def _reanchor(self, measured: Array) -> None:
         model = self.model
         c_meas = model._to_chart_checked(model.manifold.projection(measured), what="measured point").reshape(-1, model.manifold.dim)
-        moved = np.linalg.norm(c_meas - self.c, axis=1) > self.reanchor_tol * model.scale_
+        moved = np.linalg.norm(c_meas - self.c, axis=1) > self.reanchor_tol
         if not np.any(moved):
             return
         a_new, r_new = model.psi_inverse(c_meas[moved], prior=self.a[moved])

@@ -145,11 +145,16 @@ def test_save_load_round_trip(tmp_path: Path, manifold: Manifold) -> None:
 def test_inverse_variants(manifold: Manifold) -> None:
     demos = synthetic_demos(manifold)
     exact = SDSRM(manifold, 8, inverse_prior=0.0).fit(demos, DT)
-    # near the goal psi is close to its (invertible) linearisation, so an exact inverse exists
-    b = exact.to_chart(np.stack([d[95] for d in demos]))
+    # points that have an exact preimage by construction: psi of base states along the demos
+    base = exact.to_chart(np.stack([d[0] for d in demos]))[:, None, :] * np.linspace(1.0, 0.02, 12)[None, :, None]
+    b = exact.psi(base.reshape(-1, manifold.dim))
     a, r = exact.psi_inverse(b)
-    assert np.allclose(exact.psi(a), b, atol=1e-8 * exact.scale_)
-    assert np.allclose(r, 0.0, atol=1e-8 * exact.scale_)
+    assert np.allclose(exact.psi(a) + r, b, atol=1e-12)
+    # Newton is local and a GMR need not be injective: almost all, not all, roots are found
+    found = np.linalg.norm(r, axis=1) < 1e-8 * exact.scale_
+    assert found.mean() >= 0.95
+    assert np.allclose(exact.psi(a[found]), b[found], atol=1e-8 * exact.scale_)
+    b = b[::4]
     swapped = SDSRM(manifold, 8, inverse="gmr").fit(demos, DT)
     a_gmr, r_gmr = swapped.psi_inverse(b)
     assert np.allclose(a_gmr, swapped.psi_inverse_gmr(b))

@@ -1,0 +1,347 @@
+"""A full-pose skill: position, orientation and variable stiffness learned together (Section 7).
+
+From one set of pose demonstrations (positions ``(L, 3)`` in m and unit quaternions ``(L, 4)``,
+w first) four SDS-RM models are trained:
+
+* position on ``Euclidean(3)``, orientation on ``UnitQuaternion()``;
+* position stiffness and orientation stiffness on ``SPD(3)``: the profiles of eqs. 22-24 from the
+  variability of the time-aligned demonstrations (:mod:`sdsrm.stiffness`), each learned as a
+  stable DS that converges to ``k_goal I`` as the motion converges to its goal.
+
+:meth:`PoseSkill.start` returns an online generator that, step by step, gives the desired pose,
+velocity and stiffness for a Cartesian impedance controller; goal switching moves the position
+and orientation goals (the stiffness keeps its learned profile).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .manifolds import SPD, Euclidean, UnitQuaternion, quat_conjugate, quat_log, quat_multiply
+from .manifolds.base import Array
+from .model import SDSRM, Reproduction
+from .preprocess import DemoError, make_quaternions_continuous, resample, validate_demos
+from .stiffness import stiffness_from_demos
+
+#: A measured pose further than this from the desired one re-anchors the skill (a push).
+REANCHOR_DISTANCE_M = 0.02
+REANCHOR_ANGLE_RAD = 0.05
+
+
+@dataclass(frozen=True)
+class DesiredPose:
+    """What the skill asks of the controller at one instant.
+
+    Attributes
+    ----------
+    p : array, shape (3,)
+        Desired position (m).
+    q : array, shape (4,)
+        Desired orientation, unit quaternion ``(w, x, y, z)``.
+    v : array, shape (3,)
+        Desired linear velocity (m/s).
+    w : array, shape (3,)
+        Desired angular velocity (rad/s, full angle, base frame).
+    K_p : array, shape (3, 3)
+        Position stiffness (N/m), SPD.
+    K_o : array, shape (3, 3)
+        Orientation stiffness (Nm/rad), SPD.
+    """
+
+    p: Array
+    q: Array
+    v: Array
+    w: Array
+    K_p: Array
+    K_o: Array
+
+
+class PoseSkill:
+    """Position, orientation and stiffness skills learned from pose demonstrations.
+
+    Parameters
+    ----------
+    n_components : int
+        Gaussians per system (the paper: 10).
+    k_p_goal, k_o_goal : float
+        Stiffness where the demonstrations agree: 1000 N/m and 150 Nm/rad in the paper.
+    k_p_min, k_o_min : float
+        Lower bounds of the stiffness eigenvalues.
+    gain : float, optional
+        Base gain of all four systems (default: SDSRM's, from the demonstrations' duration).
+    seed : int
+        Seed of the GMM initialisations.
+    """
+
+    def __init__(
+        self,
+        n_components: int = 10,
+        *,
+        k_p_goal: float = 1000.0,
+        k_o_goal: float = 150.0,
+        k_p_min: float = 100.0,
+        k_o_min: float = 10.0,
+        gain: float | None = None,
+        seed: int = 0,
+    ) -> None:
+        for name, value in (("k_p_goal", k_p_goal), ("k_o_goal", k_o_goal)):
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive number, got {value}")
+        self.n_components = int(n_components)
+        self.k_p_goal = float(k_p_goal)
+        self.k_o_goal = float(k_o_goal)
+        self.k_p_min = float(k_p_min)
+        self.k_o_min = float(k_o_min)
+        self.gain = gain
+        self.seed = int(seed)
+
+    # ----------------------------------------------------------------------------- fit
+    def fit(self, positions: list[ArrayLike], orientations: list[ArrayLike], dt: float) -> PoseSkill:
+        """Learn the skill from pose demonstrations.
+
+        Parameters
+        ----------
+        positions : list of array, shape (L_d, 3)
+        orientations : list of array, shape (L_d, 4)
+            Unit quaternions ``(w, x, y, z)``, the same number of samples as the positions of
+            the same demonstration.
+        dt : float
+            Sampling time (s).
+
+        Returns
+        -------
+        PoseSkill
+            ``self``; ``fit_report`` holds training times and reproduction errors.
+        """
+        t0 = time.perf_counter()
+        if len(positions) != len(orientations):
+            raise DemoError(f"{len(positions)} position demos but {len(orientations)} orientation demos")
+        pos = validate_demos(Euclidean(3), positions)
+        ori = validate_demos(UnitQuaternion(), orientations)
+        for i, (p, q) in enumerate(zip(pos, ori)):
+            if len(p) != len(q):
+                raise DemoError(f"demo {i} has {len(p)} positions but {len(q)} orientations")
+        ori = [make_quaternions_continuous(q) for q in ori]
+        ori = [q if np.dot(q[-1], ori[0][-1]) >= 0 else -q for q in ori]
+        kw = dict(gain=self.gain, seed=self.seed)
+        times = {}
+        t = time.perf_counter()
+        self.position_model = SDSRM(Euclidean(3), self.n_components, **kw).fit(pos, dt)
+        times["position_s"] = time.perf_counter() - t
+        t = time.perf_counter()
+        self.orientation_model = SDSRM(UnitQuaternion(), self.n_components, **kw).fit(ori, dt)
+        times["orientation_s"] = time.perf_counter() - t
+
+        # Stiffness profiles from the time-aligned demonstrations (eqs. 22-24).
+        t = time.perf_counter()
+        n_aligned = int(round(np.mean([len(p) for p in pos])))
+        dt_aligned = dt * (np.mean([len(p) for p in pos]) - 1) / (n_aligned - 1)
+        p_al = np.stack([resample(Euclidean(3), p, n_aligned) for p in pos])
+        q_al = np.stack([resample(UnitQuaternion(), q, n_aligned) for q in ori])
+        g_q = self.orientation_model.goal_
+        # Full-angle rotation vectors, so that K_o is in Nm per radian of rotation.
+        o_al = 2.0 * UnitQuaternion().log_coords(g_q, q_al)
+        self.stiffness_profile_p_ = stiffness_from_demos(p_al, self.k_p_goal, self.k_p_min)
+        self.stiffness_profile_o_ = stiffness_from_demos(o_al, self.k_o_goal, self.k_o_min)
+        goal_p = self.k_p_goal * np.eye(3)
+        goal_o = self.k_o_goal * np.eye(3)
+        self.stiffness_p_model = self._fit_stiffness(self.stiffness_profile_p_, goal_p, dt_aligned)
+        self.stiffness_o_model = self._fit_stiffness(self.stiffness_profile_o_, goal_o, dt_aligned)
+        times["stiffness_s"] = time.perf_counter() - t
+        times["train_time_s"] = time.perf_counter() - t0
+
+        # Reproduction errors from each demonstration's start (time-indexed RMSE).
+        starts_p = np.stack([p[0] for p in pos])
+        starts_q = np.stack([q[0] for q in ori])
+        rmse_p, rmse_o = [], []
+        for i, (p, q) in enumerate(zip(pos, ori)):
+            rp = self.position_model.rollout(starts_p[i], len(p))
+            rq = self.orientation_model.rollout(starts_q[i], len(q))
+            rmse_p.append(float(np.sqrt(np.mean(np.sum((rp - p) ** 2, axis=1)))))
+            rmse_o.append(float(np.sqrt(np.mean(UnitQuaternion().dist(rq, q) ** 2)) * 2.0))
+        self.fit_report = {
+            **times,
+            "n_demos": len(pos),
+            "n_samples": [len(p) for p in pos],
+            "rmse_position_m": float(np.mean(rmse_p)),
+            "rmse_orientation_rad": float(np.mean(rmse_o)),
+            "rmse_position_per_demo_m": rmse_p,
+            "rmse_orientation_per_demo_rad": rmse_o,
+        }
+        self.dt_ = float(dt)
+        self.default_start_ = (pos[0][0].copy(), ori[0][0].copy())
+        return self
+
+    def _fit_stiffness(self, profile: Array, goal: Array, dt: float) -> SDSRM:
+        spd = SPD(3)
+        if float(spd.dist(profile[0], goal)) < 1e-9:
+            # Demonstrations that never vary: constant stiffness, nothing to learn but the goal.
+            profile = np.stack([goal, goal])
+        n = min(self.n_components, len(profile))
+        return SDSRM(spd, n, gain=self.gain, seed=self.seed).fit([profile], dt, goal=goal)
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "position_model"):
+            raise ValueError("this PoseSkill is not fitted yet; call fit(positions, orientations, dt) first")
+
+    # ----------------------------------------------------------------------------- goals
+    @property
+    def goal_position(self) -> Array:
+        """The position goal (m), settable."""
+        self._check_fitted()
+        return self.position_model.goal
+
+    @goal_position.setter
+    def goal_position(self, p: ArrayLike) -> None:
+        self._check_fitted()
+        self.position_model.goal = np.asarray(p, dtype=float)
+
+    @property
+    def goal_orientation(self) -> Array:
+        """The orientation goal, unit quaternion ``(w, x, y, z)``, settable."""
+        self._check_fitted()
+        return self.orientation_model.goal
+
+    @goal_orientation.setter
+    def goal_orientation(self, q: ArrayLike) -> None:
+        self._check_fitted()
+        q = np.asarray(q, dtype=float)
+        norm = np.linalg.norm(q)
+        if q.shape != (4,) or not np.isfinite(norm) or abs(norm - 1.0) > 1e-3:
+            raise ValueError(f"goal orientation must be a unit quaternion (w, x, y, z), got {q}")
+        self.orientation_model.goal = q / norm
+
+    # ------------------------------------------------------------------------ reproduce
+    def start(self, p0: ArrayLike, q0: ArrayLike) -> PoseReproduction:
+        """An online generator of desired poses from the pose ``(p0, q0)``."""
+        self._check_fitted()
+        return PoseReproduction(self, np.asarray(p0, dtype=float), np.asarray(q0, dtype=float))
+
+    def rollout(self, p0: ArrayLike, q0: ArrayLike, n_steps: int, dt: float | None = None) -> list[DesiredPose]:
+        """``n_steps`` desired poses from ``(p0, q0)``, the first at the start."""
+        rep = self.start(p0, q0)
+        out = [rep.current]
+        for _ in range(n_steps - 1):
+            out.append(rep.step(dt))
+        return out
+
+    # ---------------------------------------------------------------------- save / load
+    _PARTS = ("position_model", "orientation_model", "stiffness_p_model", "stiffness_o_model")
+
+    def save(self, path: str | Path) -> None:
+        """Save all four systems to one ``.npz`` file (no pickle)."""
+        self._check_fitted()
+        arrays: dict[str, Array] = {}
+        for part in self._PARTS:
+            arrays.update(getattr(self, part).to_arrays(prefix=part + "/"))
+        meta = {
+            "format": "sdsrm-pose-skill",
+            "version": 1,
+            "n_components": self.n_components,
+            "k_p_goal": self.k_p_goal,
+            "k_o_goal": self.k_o_goal,
+            "k_p_min": self.k_p_min,
+            "k_o_min": self.k_o_min,
+            "gain": self.gain,
+            "seed": self.seed,
+            "dt_": self.dt_,
+            "fit_report": self.fit_report,
+        }
+        arrays["skill"] = np.array(json.dumps(meta))
+        arrays["default_start_p"], arrays["default_start_q"] = self.default_start_
+        arrays["stiffness_profile_p"] = self.stiffness_profile_p_
+        arrays["stiffness_profile_o"] = self.stiffness_profile_o_
+        with open(path, "wb") as fh:
+            np.savez(fh, **arrays)
+
+    @classmethod
+    def load(cls, path: str | Path) -> PoseSkill:
+        """Load a skill written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as data:
+            files = {k: data[k] for k in data.files}
+        if "skill" not in files:
+            raise ValueError(f"{path} is not an sdsrm pose-skill file")
+        meta = json.loads(str(files["skill"]))
+        if meta.get("format") != "sdsrm-pose-skill":
+            raise ValueError(f"{path} is not an sdsrm pose-skill file")
+        skill = cls(
+            meta["n_components"],
+            k_p_goal=meta["k_p_goal"],
+            k_o_goal=meta["k_o_goal"],
+            k_p_min=meta["k_p_min"],
+            k_o_min=meta["k_o_min"],
+            gain=meta["gain"],
+            seed=meta["seed"],
+        )
+        for part in cls._PARTS:
+            setattr(skill, part, SDSRM.from_arrays(files, source=str(path), prefix=part + "/"))
+        skill.dt_ = float(meta["dt_"])
+        skill.fit_report = meta["fit_report"]
+        skill.default_start_ = (files["default_start_p"], files["default_start_q"])
+        skill.stiffness_profile_p_ = files["stiffness_profile_p"]
+        skill.stiffness_profile_o_ = files["stiffness_profile_o"]
+        return skill
+
+
+class PoseReproduction:
+    """Online reproduction of a :class:`PoseSkill`; see :meth:`step`.
+
+    Attributes
+    ----------
+    current : DesiredPose
+        The latest desired pose, velocity and stiffness.
+    """
+
+    def __init__(self, skill: PoseSkill, p0: Array, q0: Array) -> None:
+        self.skill = skill
+        tol_p = REANCHOR_DISTANCE_M
+        tol_q = REANCHOR_ANGLE_RAD / 2.0  # chart coordinates of quaternions are half angles
+        self._pos: Reproduction = skill.position_model.start(p0, reanchor_tol=tol_p)
+        self._ori: Reproduction = skill.orientation_model.start(q0, reanchor_tol=tol_q)
+        kp0 = skill.stiffness_profile_p_[0]
+        ko0 = skill.stiffness_profile_o_[0]
+        self._kp: Reproduction = skill.stiffness_p_model.start(kp0)
+        self._ko: Reproduction = skill.stiffness_o_model.start(ko0)
+        self.time = 0.0
+        self.current = DesiredPose(
+            p=self._pos.point.copy(),
+            q=self._ori.point.copy(),
+            v=self._pos.velocity.copy(),
+            w=self._angular_velocity(),
+            K_p=kp0.copy(),
+            K_o=ko0.copy(),
+        )
+
+    def _angular_velocity(self) -> Array:
+        """Spatial angular velocity (full angle) of the orientation DS at its current point."""
+        model = self.skill.orientation_model
+        c = model.to_chart(self._ori.point)
+        cdot = self._ori.velocity
+        h = 1e-6
+        ahead = model.from_chart(c + h * cdot)
+        return 2.0 * quat_log(quat_multiply(ahead, quat_conjugate(self._ori.point))) / h
+
+    def step(self, dt: float | None = None, measured_p: ArrayLike | None = None, measured_q: ArrayLike | None = None) -> DesiredPose:
+        """Advance by ``dt`` (default the training ``dt``) and return the new desired pose.
+
+        ``measured_p`` / ``measured_q``: the robot's actual pose. Further than 2 cm / 0.05 rad from
+        the desired pose (a push, or a blocked robot), the motion continues from where the robot
+        is (closed loop); closer, the plan runs on and the impedance controller tracks it.
+        """
+        dt = self.skill.dt_ if dt is None else float(dt)
+        p = self._pos.step(dt, measured=measured_p)
+        if measured_q is not None:
+            mq = np.asarray(measured_q, dtype=float)
+            measured_q = mq if np.dot(mq, self._ori.point) >= 0 else -mq
+        q = self._ori.step(dt, measured=measured_q)
+        kp = self._kp.step(dt)
+        ko = self._ko.step(dt)
+        self.time += dt
+        self.current = DesiredPose(p=p.copy(), q=q.copy(), v=self._pos.velocity.copy(), w=self._angular_velocity(), K_p=kp.copy(), K_o=ko.copy())
+        return self.current
