@@ -18,7 +18,7 @@ Array = NDArray[np.float64]
 _LOG_2PI = float(np.log(2.0 * np.pi))
 
 
-def gaussian_log_density(x: Array, means: Array, covariances: Array, diff: Array | None = None) -> Array:
+def gaussian_log_density(x: Array, means: Array, covariances: Array) -> Array:
     """Log densities of every point under every Gaussian.
 
     Parameters
@@ -26,22 +26,21 @@ def gaussian_log_density(x: Array, means: Array, covariances: Array, diff: Array
     x : array, shape (N, D)
     means : array, shape (K, D)
     covariances : array, shape (K, D, D)
-    diff : array, shape (K, N, D), optional
-        ``x - means`` if the caller has it already.
 
     Returns
     -------
     array, shape (N, K)
     """
-    chol = np.linalg.cholesky(covariances)  # (K, D, D)
-    chol_inv = np.linalg.inv(chol)
-    if diff is None:
-        diff = x[None, :, :] - means[:, None, :]  # (K, N, D)
-    z = diff @ np.swapaxes(chol_inv, 1, 2)
-    maha = np.einsum("kni,kni->kn", z, z)  # faster than sum(axis=2) on short axes
-    log_det = 2.0 * np.sum(np.log(np.diagonal(chol, axis1=-2, axis2=-1)), axis=-1)  # (K,)
-    d = x.shape[1]
-    return (-0.5 * (maha + log_det[:, None] + d * _LOG_2PI)).T
+    return _log_density_kn(means, covariances, x[None, :, :] - means[:, None, :]).T
+
+
+def _log_density_kn(means: Array, covariances: Array, diff: Array) -> Array:
+    """Log densities ``(K, N)`` given ``diff = x - means`` of shape ``(K, N, D)``."""
+    chol = np.linalg.cholesky(covariances)
+    z = diff @ np.swapaxes(np.linalg.inv(chol), 1, 2)
+    maha = np.einsum("kni,kni->kn", z, z)
+    log_det = 2.0 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
+    return -0.5 * (maha + (log_det + diff.shape[2] * _LOG_2PI)[:, None])
 
 
 def _logsumexp(a: Array, axis: int) -> Array:
@@ -104,7 +103,9 @@ class GaussianMixture:
         self.n_lloyd = int(n_lloyd)
 
     # ----------------------------------------------------------------------------- fit
-    def fit(self, x: ArrayLike, pinned: Mapping[int, ArrayLike] | None = None) -> GaussianMixture:
+    def fit(
+        self, x: ArrayLike, pinned: Mapping[int, ArrayLike] | None = None, means_init: ArrayLike | None = None
+    ) -> GaussianMixture:
         """Fit the mixture to data.
 
         Parameters
@@ -112,6 +113,9 @@ class GaussianMixture:
         x : array, shape (N, D)
         pinned : mapping of int to array of shape (D,), optional
             Components whose mean is fixed to the given value through initialisation and EM.
+        means_init : array, shape (K, D), optional
+            Initial means instead of k-means++ and Lloyd (e.g. :meth:`initial_means` computed
+            once for several fits of the same data).
 
         Returns
         -------
@@ -136,30 +140,36 @@ class GaussianMixture:
             raise ValueError(f"reg matrix has shape {self.reg.shape}; the data need ({d}, {d})")
         reg_matrix = self.reg * np.eye(d) if self.reg.ndim == 0 else self.reg
 
-        means = self._init_means(x, pinned_idx, pinned_means, free)
-        labels = np.argmin(((x[:, None, :] - means[None]) ** 2).sum(-1), axis=1)
-        resp = np.zeros((n, k))
-        resp[np.arange(n), labels] = 1.0
-        resp += 1e-10  # no empty component in the first M-step
-        resp /= resp.sum(1, keepdims=True)
+        if means_init is None:
+            means = self._init_means(x, pinned_idx, pinned_means, free)
+        else:
+            means = np.array(means_init, dtype=float)
+            if means.shape != (k, d):
+                raise ValueError(f"means_init has shape {means.shape}; expected ({k}, {d})")
+            means[pinned_idx] = pinned_means
+        labels = np.argmin(np.einsum("nkd,nkd->nk", x[:, None, :] - means[None], x[:, None, :] - means[None]), axis=1)
+        # Responsibilities are kept as (K, N): reductions over K then run along contiguous rows.
+        resp = np.full((k, n), 1e-10)  # no empty component in the first M-step
+        resp[labels, np.arange(n)] = 1.0
+        resp /= resp.sum(0, keepdims=True)
 
         prev = -np.inf
         ll = -np.inf
         self.n_iter_ = 0
         for it in range(self.max_iter):
             # M-step
-            nk = resp.sum(0) + 10.0 * np.finfo(float).eps
+            nk = resp.sum(1) + 10.0 * np.finfo(float).eps
             weights = nk / n
-            new_means = (resp.T @ x) / nk[:, None]
-            new_means[pinned_idx] = pinned_means
-            means = new_means
+            means = (resp @ x) / nk[:, None]
+            means[pinned_idx] = pinned_means
             diff = x[None, :, :] - means[:, None, :]  # (K, N, D)
-            cov = (np.swapaxes(diff * resp.T[:, :, None], 1, 2) @ diff) / nk[:, None, None]
+            cov = (np.swapaxes(diff * resp[:, :, None], 1, 2) @ diff) / nk[:, None, None]
             cov = 0.5 * (cov + np.swapaxes(cov, 1, 2)) + reg_matrix
             # E-step
-            log_p = gaussian_log_density(x, means, cov, diff) + np.log(weights)[None, :]
-            log_norm = _logsumexp(log_p, axis=1)
-            resp = np.exp(log_p - log_norm[:, None])
+            log_p = _log_density_kn(means, cov, diff) + np.log(weights)[:, None]
+            top = log_p.max(axis=0)
+            log_norm = top + np.log(np.exp(log_p - top).sum(axis=0))
+            resp = np.exp(log_p - log_norm)
             ll = float(np.mean(log_norm))
             self.n_iter_ = it + 1
             if abs(ll - prev) <= self.tol * max(abs(ll), 1.0):
@@ -170,6 +180,14 @@ class GaussianMixture:
         self.covariances_ = cov
         self.log_likelihood_ = ll
         return self
+
+    def initial_means(self, x: ArrayLike, pinned: Mapping[int, ArrayLike] | None = None) -> Array:
+        """The k-means++/Lloyd initial means that :meth:`fit` would use; shape ``(K, D)``."""
+        x = np.asarray(x, dtype=float)
+        d = x.shape[1]
+        pinned_idx = np.array(sorted(pinned or {}), dtype=int)
+        pinned_means = np.array([np.asarray(pinned[i], dtype=float) for i in pinned_idx]).reshape(-1, d) if pinned else np.zeros((0, d))
+        return self._init_means(x, pinned_idx, pinned_means, np.setdiff1d(np.arange(self.n_components), pinned_idx))
 
     def _init_means(self, x: Array, pinned_idx: Array, pinned_means: Array, free: Array) -> Array:
         """k-means++ seeding around the pinned means, then Lloyd iterations."""

@@ -244,10 +244,12 @@ class SDSRM:
         n_max = max(len(c) for c in coords)
         best = None
         self.reg_scores_ = {}
+        pinned = {self.n_components - 1: np.zeros(2 * d)}
+        means_init = GaussianMixture(self.n_components, seed=self.seed).initial_means(data, pinned)
         for reg in (self.reg,) if np.isscalar(self.reg) else self.reg:
             reg_matrix = self.identity_reg * np.block([[eye, eye], [eye, eye]]) + reg * np.eye(2 * d)
             gmm = GaussianMixture(self.n_components, reg=reg_matrix, max_iter=self.max_iter, tol=self.tol, seed=self.seed)
-            gmm.fit(data, pinned={self.n_components - 1: np.zeros(2 * d)})
+            gmm.fit(data, pinned=pinned, means_init=means_init)
             self.reg_ = float(reg)
             self._set_mixture(*self._with_background(gmm.weights_, gmm.means_, gmm.covariances_))
             if np.isscalar(self.reg):
