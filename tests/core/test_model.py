@@ -265,3 +265,25 @@ def test_euclidean_goal_switch_is_a_translation() -> None:
     model.goal = model.goal + shift
     after = model.rollout(x0 + shift, 60)
     assert np.allclose(after, before + shift, atol=1e-12)
+
+
+def test_psi_jacobian_and_inverse_match_finite_differences(manifold: Manifold) -> None:
+    demos = synthetic_demos(manifold)
+    model = SDSRM(manifold, 8, inverse_prior=0.0).fit(demos, DT)
+    a = model.to_chart(np.stack([d[k] for d in demos for k in (5, 40, 80)]))
+    _, jac = model.psi_with_jacobian(a)
+    eps = 1e-6 * model.scale_
+    eye = np.eye(manifold.dim)
+    fd = np.stack([(model.psi(a + eps * e) - model.psi(a - eps * e)) / (2 * eps) for e in eye], axis=-1)
+    assert np.max(np.abs(jac - fd)) < 1e-5 * max(1.0, np.max(np.abs(fd)))
+    # d psi^-1 / db = J_psi(a)^-1 at b = psi(a), where psi^-1 is the exact Newton inverse
+    b = model.psi(a)
+    inv_fd = np.stack(
+        [(model.psi_inverse(b + eps * e, prior=a)[0] - model.psi_inverse(b - eps * e, prior=a)[0]) / (2 * eps) for e in eye],
+        axis=-1,
+    )
+    ok = np.linalg.cond(jac) < 1e4  # where psi is well conditioned its inverse is smooth
+    assert ok.mean() > 0.5
+    exact_inv = np.linalg.inv(jac[ok])
+    rel = np.linalg.norm(inv_fd[ok] - exact_inv, axis=(1, 2)) / np.linalg.norm(exact_inv, axis=(1, 2))
+    assert np.all(rel < 1e-3), rel.max()
