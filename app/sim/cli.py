@@ -2,12 +2,18 @@
 
 ``sdsrm-sim info``   model summary (joints, actuators, scene objects, TCP pose at home).
 ``sdsrm-sim bench``  real-time factor (see :mod:`app.sim.bench`; extra options are passed on).
+``sdsrm-sim stack [--plots DIR] [--json FILE] [--duration S] [--skill-rate HZ] [--seed N] [--runs ...]``
+    the bottle-stacking experiment (see :mod:`app.sim.experiment`): a table of the per-run figures
+    with the targets and PASS/FAIL; exit status 1 if a target is missed.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -29,13 +35,54 @@ def _info() -> None:
         print(f"  {obj.name:16s} {obj.kind:8s} half size {obj.size} at {np.round(obj.pos, 3).tolist()} ({obj.parent})")
 
 
+def _stack(argv: Sequence[str]) -> int:
+    from .experiment import RUNS, format_table, results_to_json, run_stacking, save_plots
+
+    parser = argparse.ArgumentParser(prog="sdsrm-sim stack", description="The bottle-stacking experiment in simulation.")
+    parser.add_argument("--plots", type=Path, metavar="DIR", help="write PNG plots to DIR")
+    parser.add_argument("--json", type=Path, metavar="FILE", help="write the per-run figures to FILE")
+    parser.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated seconds per run (default 10)")
+    parser.add_argument("--skill-rate", type=float, default=50.0, metavar="HZ", help="skill update rate, a divisor of 1000 (default 50)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the demonstrations and the GMMs (default 0)")
+    parser.add_argument("--runs", nargs="+", choices=list(RUNS), default=list(RUNS), help="runs to execute (default all)")
+    parser.add_argument("--push-force", type=float, nargs=3, metavar=("FX", "FY", "FZ"), help="push run: force (N, base frame; default 0 25 0)")
+    parser.add_argument("--push-start", type=float, metavar="S", help="push run: start time (s; default 3)")
+    parser.add_argument("--push-duration", type=float, metavar="S", help="push run: duration (s; default 0.3)")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    args = parser.parse_args(list(argv))
+    try:
+        results = run_stacking(
+            args.runs,
+            args.duration,
+            args.skill_rate,
+            args.seed,
+            push_force=args.push_force,
+            push_start_s=args.push_start,
+            push_duration_s=args.push_duration,
+            progress=not args.quiet,
+        )
+    except ValueError as exc:
+        parser.error(str(exc))
+    print(format_table(results))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(results_to_json(results), indent=2))
+        print(f"figures written to {args.json}")
+    if args.plots:
+        for path in save_plots(results, args.plots):
+            print(f"plot written to {path}")
+    return 0 if all(all(v.values()) for v in results.passed().values()) else 1
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Entry point of ``sdsrm-sim``."""
     parser = argparse.ArgumentParser(prog="sdsrm-sim", description="Headless checks of the simulated Panda.")
-    parser.add_argument("command", choices=["info", "bench"])
+    parser.add_argument("command", choices=["info", "bench", "stack"])
     args, rest = parser.parse_known_args(argv)
     if args.command == "info":
         _info()
+    elif args.command == "stack":
+        sys.exit(_stack(rest))
     else:
         from .bench import main as bench_main
 
