@@ -1,0 +1,122 @@
+"""``sdsrm-app``: start the teaching app's Viser server.
+
+Usage::
+
+    sdsrm-app [--host 127.0.0.1] [--port 8080] [--data DIR]
+
+On a fresh start (no demo file in ``DIR``) the embedded default demonstrations of the stacking
+task (``static/default_demos.json``) are copied into ``DIR``, so Train and Play work at once.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+from app.storage import Demo, DemoStore, parse_demo_bytes
+
+def _static_dir() -> Path:
+    """``static/`` of a checkout (editable install), else the copy a wheel installs as data."""
+    here = Path(__file__).resolve().parents[1] / "static"
+    if here.is_dir():
+        return here
+    return Path(sys.prefix) / "share" / "sdsrm" / "static"
+
+
+STATIC = _static_dir()
+DEFAULT_DEMOS = STATIC / "default_demos.json"
+
+
+def default_demos() -> list[Demo]:
+    """The embedded demo set of the stacking scene (three demonstrations)."""
+    return parse_demo_bytes(DEFAULT_DEMOS.read_bytes(), filename=str(DEFAULT_DEMOS))
+
+
+@dataclass
+class App:
+    """A running app: the server, the session and the UI (see :func:`build_app`)."""
+
+    server: Any
+    session: Any
+    ui: Any
+    url: str
+
+    def stop(self) -> None:
+        """Stop the simulation loop and the server."""
+        self.session.stop_loop()
+        self.server.stop()
+
+
+def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: int = 8080,
+              seed_defaults: bool = True, start_loop: bool = True, skill_factory: Any = None) -> App:
+    """Create the session, the Viser server and the UI, and start the simulation loop.
+
+    Parameters
+    ----------
+    data : path
+        The folder of demo files.
+    host, port : str, int
+        Where the server listens.
+    seed_defaults : bool
+        Copy the default demos into an empty data folder.
+    start_loop : bool
+        Start the real-time simulation loop.
+    skill_factory : callable, optional
+        Builds the learner (default :class:`sdsrm.skill.PoseSkill`); tests pass another.
+    """
+    import viser
+
+    from app.session import Session
+    from app.sim import load_visual_urdf, scene_objects
+    from app.simlink import SimLink
+    from app.ui import AppUI
+
+    store = DemoStore(data)
+    seeded = False
+    if seed_defaults and store.is_empty():
+        for d in default_demos():
+            store.add(d)
+        seeded = True
+    sim = SimLink()
+    session = Session(store, sim, skill_factory=skill_factory)
+    skipped = [n for n in session.notices if n.level == "warning" and n.text.startswith("Skipped")]
+    if seeded:
+        session.notify("info", f"Loaded the default stacking demos into {store.folder}: press Train")
+    elif skipped:
+        session.notify("warning", f"Loaded {len(session.demos)} demo(s) from {store.folder}; skipped "
+                                  f"{len(skipped)} unreadable file(s), left untouched (see Messages)")
+    else:
+        session.notify("info", f"Loaded {len(session.demos)} demo(s) from {store.folder}")
+    server = viser.ViserServer(host=host, port=port, verbose=False)
+    ui = AppUI(server, session, load_visual_urdf(), scene_objects("stack"))
+    if start_loop:
+        session.start_loop()
+    return App(server, session, ui, f"http://{host}:{server.get_port()}")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``sdsrm-app`` and ``python -m app``."""
+    parser = argparse.ArgumentParser(prog="sdsrm-app", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1)")
+    parser.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    parser.add_argument("--data", default="data", help="folder of demo files (default ./data)")
+    args = parser.parse_args(argv)
+    app = build_app(args.data, host=args.host, port=args.port)
+    print(f"SDS-RM teaching app: open {app.url}  (demos in {Path(args.data).resolve()}; Ctrl+C to stop)", flush=True)
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        app.stop()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,604 @@
+"""The app's state, shared by every browser tab, and the real-time simulation loop.
+
+:class:`Session` owns the one simulation, the demonstrations (through a
+:class:`app.storage.DemoStore`), the recorder, the training job, the trained skill and the
+playback. Viser runs GUI callbacks in a thread pool and the simulation loop runs in its own
+thread, so every method takes :attr:`Session.lock`. User mistakes never raise: each action
+returns a :class:`Notice` (also appended to :attr:`Session.notices`) that the GUI shows.
+
+Modes
+-----
+``"idle"``       the robot holds its pose; the handle at the hand moves it (compliantly)
+``"recording"``  the robot follows the handle compliantly and its hand pose is sampled
+``"training"``   a :class:`app.training.TrainingJob` runs; the robot holds its pose
+``"playing"``    a :class:`app.playback.Playback` drives the robot with the learned skill
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any, Callable, Literal
+
+import numpy as np
+
+from app.playback import Playback
+from app.quat import quat_slerp
+from app.recorder import Recorder, RecordingTooShort
+from app.storage import Demo, DemoFormatError, DemoStore, bundle_to_bytes, parse_demo_bytes, unique_name
+from app.training import SkillFactory, TrainingJob
+
+Mode = Literal["idle", "recording", "training", "playing"]
+Level = Literal["info", "success", "warning", "error"]
+
+
+@dataclass(frozen=True)
+class Notice:
+    """A message for the user."""
+
+    level: Level
+    text: str
+    id: int = 0
+    wall_time: float = field(default_factory=time.time)
+
+    @property
+    def ok(self) -> bool:
+        """Whether the action succeeded (info or success)."""
+        return self.level in ("info", "success")
+
+
+@dataclass
+class Frame:
+    """A consistent snapshot of what the scene draws, taken under the lock."""
+
+    sim_time: float
+    joint_config: np.ndarray
+    ee_p: np.ndarray
+    ee_q: np.ndarray
+    mode: Mode
+    K_p: np.ndarray | None
+    desired_p: np.ndarray | None
+    desired_q: np.ndarray | None
+    recording_path: np.ndarray | None
+    trace: dict[str, np.ndarray] | None  # filled by :meth:`Session.trace_arrays` when needed
+    revision: int
+    push_force: np.ndarray | None
+
+
+class Session:
+    """Shared, thread-safe state of the teaching app.
+
+    Parameters
+    ----------
+    store : DemoStore
+        Where demos live on disk; loaded at construction.
+    sim : SimLike
+        The simulation (see :class:`app.simlink.SimLink`); also needs ``step()``, ``dt``,
+        ``joint_config()`` and ``push(force, duration)``.
+    skill_factory : callable, optional
+        Builds the learner; default :func:`app.training.default_skill_factory`.
+    record_rate : float
+        Sampling rate of recordings (Hz of simulation time).
+    follow_stiffness : (float, float)
+        Translational (N/m) and rotational (Nm/rad) stiffness with which the robot follows the
+        handle: low, so the hand lags and moves smoothly like a hand-guided robot.
+    handle_time_constant : float
+        Low-pass filter (s) between the handle and the commanded pose.
+    auto_play : bool
+        Start playback as soon as training ends.
+    """
+
+    def __init__(
+        self,
+        store: DemoStore,
+        sim: Any,
+        *,
+        skill_factory: SkillFactory | None = None,
+        record_rate: float = 50.0,
+        follow_stiffness: tuple[float, float] = (500.0, 40.0),
+        hold_stiffness: tuple[float, float] = (1000.0, 100.0),
+        handle_time_constant: float = 0.05,
+        auto_play: bool = True,
+        max_recording_s: float = 60.0,
+    ) -> None:
+        self.lock = threading.RLock()
+        self.store = store
+        self.sim = sim
+        self.skill_factory = skill_factory
+        self.recorder = Recorder(record_rate)
+        self.follow_stiffness = follow_stiffness
+        self.hold_stiffness = hold_stiffness
+        self.handle_tc = handle_time_constant
+        self.auto_play = auto_play
+        self.max_recording_s = max_recording_s
+        self.mode: Mode = "idle"
+        self.status = "Ready"
+        self.notices: deque[Notice] = deque(maxlen=200)
+        self._notice_id = 0
+        self.revision = 0
+        self.demos: list[Demo] = []
+        self.skill: Any = None
+        self.report: dict[str, Any] = {}
+        self.job: TrainingJob | None = None
+        self.playback: Playback | None = None
+        self.last_trace: dict[str, np.ndarray] | None = None
+        self.goal_p: np.ndarray | None = None
+        self.goal_q: np.ndarray | None = None
+        self.learned_goal: tuple[np.ndarray, np.ndarray] | None = None
+        self.train_params: dict[str, Any] = dict(n_components=10, gain=None, k_p_goal=1000.0, k_o_goal=150.0)
+        self.start_choice = "first demo"
+        self.push_force_shown: np.ndarray | None = None
+        self._push_until = -1.0
+        # timing, for the benchmark and the status line
+        self.train_pressed_wall: float | None = None
+        self.latency_train_to_motion: float | None = None
+        self._frame_times: deque[float] = deque(maxlen=120)
+        self._rt_window: deque[tuple[float, float]] = deque(maxlen=240)
+        # handle / commanded pose while idle or recording
+        self.handle_version = 0
+        p, q = sim.ee_pose()
+        self.handle_p, self.handle_q = np.array(p), np.array(q)
+        self._cmd_p, self._cmd_q = np.array(p), np.array(q)
+        self._hold(p, q)
+        # loop
+        self._loop_thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._listeners: list[Callable[[Frame], None]] = []
+        self.frame_rate = 60.0
+        self.realtime_factor = 1.0
+        self.reload()
+
+    # ------------------------------------------------------------------------------------------
+    # messages
+    def notify(self, level: Level, text: str) -> Notice:
+        """Record a message for the GUI and return it."""
+        with self.lock:
+            self._notice_id += 1
+            n = Notice(level, text, self._notice_id)
+            self.notices.append(n)
+            self.status = text
+            self.revision += 1
+            return n
+
+    def _changed(self) -> None:
+        self.revision += 1
+
+    # ------------------------------------------------------------------------------------------
+    # demos
+    def reload(self) -> list[str]:
+        """(Re)read the demos from the store; returns the messages about skipped files."""
+        demos, problems = self.store.load()
+        with self.lock:
+            self.demos = demos
+            for msg in problems:
+                self.notify("warning", msg)
+            self._changed()
+        return problems
+
+    def visible_demos(self) -> list[Demo]:
+        """Demos used for training and drawn in the scene."""
+        with self.lock:
+            return [d for d in self.demos if not d.hidden]
+
+    def demo(self, uid: str) -> Demo | None:
+        """The demo with this uid, or None."""
+        with self.lock:
+            return next((d for d in self.demos if d.uid == uid), None)
+
+    def add_demo(self, demo: Demo) -> Demo:
+        """Store a demo under a unique name and append it (the file is written first)."""
+        with self.lock:
+            demo = demo.copy(name=unique_name(demo.name, [d.name for d in self.demos]))
+            stored = self.store.add(demo)
+            self.demos.append(stored)
+            self._changed()
+            return stored
+
+    def rename_demo(self, uid: str, name: str) -> Notice:
+        """Rename a demo (names stay unique)."""
+        with self.lock:
+            d = self.demo(uid)
+            if d is None:
+                return self.notify("error", "No such demo (was it deleted in another tab?)")
+            name = name.strip()
+            if not name:
+                return self.notify("warning", "A demo name cannot be empty")
+            if name == d.name:
+                return self.notify("info", f"Demo is already named {name!r}")
+            new = unique_name(name, [x.name for x in self.demos if x.uid != uid])
+            updated = d.copy(name=new)
+            try:
+                self.store.update(updated)
+            except OSError as exc:
+                return self.notify("error", f"Could not rename {d.name!r}: {exc}")
+            self.demos[self.demos.index(d)] = updated
+            return self.notify("success", f"Renamed {d.name!r} to {new!r}")
+
+    def set_hidden(self, uid: str, hidden: bool) -> Notice:
+        """Hide (keep but do not draw or train on) or show a demo."""
+        with self.lock:
+            d = self.demo(uid)
+            if d is None:
+                return self.notify("error", "No such demo (was it deleted in another tab?)")
+            updated = d.copy(hidden=bool(hidden))
+            try:
+                self.store.update(updated)
+            except OSError as exc:
+                return self.notify("error", f"Could not change {d.name!r}: {exc}")
+            self.demos[self.demos.index(d)] = updated
+            return self.notify("info", f"{'Hid' if hidden else 'Showing'} {d.name!r}")
+
+    def delete_demo(self, uid: str) -> Notice:
+        """Delete a demo: its file moves to the store's ``trash/`` folder."""
+        with self.lock:
+            d = self.demo(uid)
+            if d is None:
+                return self.notify("error", "No such demo (was it deleted in another tab?)")
+            try:
+                where = self.store.delete(uid)
+            except OSError as exc:
+                return self.notify("error", f"Could not delete {d.name!r}: {exc}")
+            self.demos.remove(d)
+            return self.notify("info", f"Deleted {d.name!r} (its file was moved to {where.parent})")
+
+    def import_bytes(self, filename: str, data: bytes) -> Notice:
+        """Import demos from an uploaded file (JSON demo, JSON bundle or .npz)."""
+        try:
+            demos = parse_demo_bytes(data, filename=filename)
+        except DemoFormatError as exc:
+            return self.notify("error", f"Import failed, nothing was added. {exc}")
+        with self.lock:
+            names = [self.add_demo(d).name for d in demos]
+        return self.notify("success", f"Imported {len(names)} demo(s) from {filename}: {', '.join(names)}")
+
+    def export_bytes(self) -> bytes:
+        """All demos (hidden ones too) as one bundle file."""
+        with self.lock:
+            return bundle_to_bytes(self.demos)
+
+    # ------------------------------------------------------------------------------------------
+    # holding / handle
+    def _hold(self, p: np.ndarray, q: np.ndarray, stiffness: tuple[float, float] | None = None) -> None:
+        kp, ko = stiffness or self.hold_stiffness
+        self.sim.set_target(np.asarray(p, float), np.asarray(q, float), None, None, kp * np.eye(3), ko * np.eye(3))
+
+    def set_handle(self, p: np.ndarray, q: np.ndarray) -> None:
+        """The user moved the handle at the hand (idle: jog the robot; recording: guide it)."""
+        with self.lock:
+            if self.mode not in ("idle", "recording"):
+                return
+            self.handle_p = np.asarray(p, float).copy()
+            self.handle_q = np.asarray(q, float).copy()
+
+    def _follow_handle(self, dt: float) -> None:
+        a = min(1.0, dt / self.handle_tc)
+        self._cmd_p = self._cmd_p + a * (self.handle_p - self._cmd_p)
+        self._cmd_q = quat_slerp(self._cmd_q, self.handle_q, a)
+        self._hold(self._cmd_p, self._cmd_q, self.follow_stiffness)
+
+    def _reset_handle_to_hand(self) -> None:
+        self.handle_version += 1
+        p, q = self.sim.ee_pose()
+        self.handle_p, self.handle_q = np.array(p), np.array(q)
+        self._cmd_p, self._cmd_q = np.array(p), np.array(q)
+
+    # ------------------------------------------------------------------------------------------
+    # recording
+    def start_recording(self) -> Notice:
+        """Start sampling the hand; drag the handle to guide the robot."""
+        with self.lock:
+            if self.mode == "recording":
+                return self.notify("info", "Already recording: drag the handle, then press Stop")
+            if self.mode == "training":
+                return self.notify("warning", "Wait until training ends before recording")
+            if self.mode == "playing":
+                self._stop_playback("Playback stopped for recording")
+            self._reset_handle_to_hand()
+            self.recorder.start(self.sim.time)
+            self.mode = "recording"
+            return self.notify("info", "Recording: drag the handle at the hand, then press Stop")
+
+    def stop_recording(self, name: str | None = None) -> Notice:
+        """Stop and save the recording (or explain why it was not kept)."""
+        with self.lock:
+            if self.mode != "recording":
+                return self.notify("info", "Not recording")
+            self.mode = "idle"
+            base = name or f"demo {len(self.demos) + 1}"
+            try:
+                demo = self.recorder.stop(name=base)
+            except RecordingTooShort as exc:
+                return self.notify("warning", str(exc))
+            try:
+                stored = self.add_demo(demo)
+            except OSError as exc:
+                return self.notify("error", f"Could not save the recording: {exc}")
+            return self.notify(
+                "success",
+                f"Saved {stored.name!r}: {stored.n_samples} samples, {stored.duration:.1f} s "
+                f"({self.store.folder / (stored.uid + '.json')})",
+            )
+
+    # ------------------------------------------------------------------------------------------
+    # training
+    def set_train_params(self, **params: Any) -> None:
+        """Set ``n_components``, ``gain``, ``k_p_goal``, ``k_o_goal`` for the next training."""
+        with self.lock:
+            unknown = set(params) - set(self.train_params)
+            if unknown:
+                raise KeyError(f"unknown training parameter(s) {sorted(unknown)}; available: {sorted(self.train_params)}")
+            self.train_params.update(params)
+
+    def train(self) -> Notice:
+        """Start training on the visible demos in the background."""
+        with self.lock:
+            self.train_pressed_wall = time.perf_counter()
+            self.latency_train_to_motion = None
+            if self.mode == "training":
+                return self.notify("info", "Training is already running")
+            if self.mode == "recording":
+                return self.notify("warning", "Stop the recording before training")
+            demos = self.visible_demos()
+            if not demos:
+                hidden = len(self.demos)
+                hint = f" ({hidden} hidden demo(s): show them first)" if hidden else ""
+                return self.notify("error", f"No demonstration to train on{hint}: record one or import a demo file")
+            if self.mode == "playing":
+                self._stop_playback("Playback stopped for training")
+            self.mode = "training"
+            self.job = TrainingJob(demos, **self.train_params, skill_factory=self.skill_factory, on_done=self._on_trained)
+            self.job.start()
+            k = self.train_params["n_components"]
+            return self.notify("info", f"Training on {len(demos)} demo(s) with {k} Gaussians...")
+
+    def _on_trained(self, job: TrainingJob) -> None:
+        with self.lock:
+            if job is not self.job:
+                return
+            self.mode = "idle"
+            if job.status != "done":
+                self.notify("error", job.message)
+                return
+            self.skill = job.skill
+            self.report = job.report
+            self.learned_goal = (
+                np.array(self.skill.goal_position, float).copy(),
+                np.array(self.skill.goal_orientation, float).copy(),
+            )
+            if self.goal_p is not None and self.goal_q is not None and self._goal_user_set:
+                self._apply_goal()
+            else:
+                self.goal_p, self.goal_q = self.learned_goal
+            self.notify("success", job.message)
+            if self.auto_play:
+                self.play()
+
+    _goal_user_set = False
+
+    # ------------------------------------------------------------------------------------------
+    # playback
+    def start_options(self) -> list[str]:
+        """Choices for where a playback starts: the hand's current pose or a demo's start."""
+        with self.lock:
+            return ["current pose", "first demo"] + [f"start of {d.name}" for d in self.demos if not d.hidden]
+
+    def _start_pose(self, choice: str) -> tuple[np.ndarray, np.ndarray] | None:
+        visible = self.visible_demos()
+        if choice == "first demo" and visible:
+            return visible[0].p[0], visible[0].q[0]
+        for d in visible:
+            if choice == f"start of {d.name}":
+                return d.p[0], d.q[0]
+        return None
+
+    def play(self, start: str | None = None) -> Notice:
+        """Run the trained skill from ``start`` (see :meth:`start_options`)."""
+        with self.lock:
+            if self.skill is None:
+                msg = "Training is still running" if self.mode == "training" else "Train a skill first (press Train)"
+                return self.notify("warning", msg)
+            if self.mode == "recording":
+                return self.notify("warning", "Stop the recording before playing")
+            if self.mode == "training":
+                return self.notify("warning", "Wait until training ends")
+            if self.playback is not None:
+                self._stop_playback(None)
+            choice = start or self.start_choice
+            try:
+                self.playback = Playback(self.skill, self.sim, start_pose=self._start_pose(choice))
+            except Exception as exc:  # noqa: BLE001 - a learner error must not kill the GUI
+                return self.notify("error", f"Could not start the playback: {type(exc).__name__}: {exc}")
+            self.mode = "playing"
+            return self.notify("info", f"Playing from {choice}")
+
+    def _stop_playback(self, message: str | None) -> None:
+        pb = self.playback
+        if pb is None:
+            return
+        pb.stop(message or "Stopped")
+        self.last_trace = pb.trace.arrays()
+        self.playback = None
+        p, q = self.sim.ee_pose()
+        self._reset_handle_to_hand()
+        self._hold(p, q)
+        if self.mode == "playing":
+            self.mode = "idle"
+        if message:
+            self.notify("info", message)
+
+    def stop(self) -> Notice:
+        """The Stop button: end the recording or the playback."""
+        with self.lock:
+            if self.mode == "recording":
+                return self.stop_recording()
+            if self.mode == "playing":
+                self._stop_playback(None)
+                return self.notify("info", "Playback stopped")
+            return self.notify("info", "Nothing to stop")
+
+    def set_goal(self, p: np.ndarray, q: np.ndarray) -> Notice | None:
+        """Switch the goal (position and orientation ``(w, x, y, z)``), live during playback."""
+        with self.lock:
+            self.goal_p = np.asarray(p, float).copy()
+            q = np.asarray(q, float)
+            self.goal_q = q / np.linalg.norm(q)
+            self._goal_user_set = True
+            if self.skill is not None:
+                self._apply_goal()
+            self._changed()
+            return None
+
+    def reset_goal(self) -> Notice:
+        """Back to the demonstrated goal."""
+        with self.lock:
+            if self.learned_goal is None:
+                return self.notify("info", "No trained skill yet")
+            self._goal_user_set = False
+            self.goal_p, self.goal_q = (x.copy() for x in self.learned_goal)
+            self._apply_goal()
+            return self.notify("info", "Goal reset to the demonstrated one")
+
+    def _apply_goal(self) -> None:
+        self.skill.goal_position = self.goal_p.copy()
+        self.skill.goal_orientation = self.goal_q.copy()
+
+    def push(self, force: np.ndarray, duration: float = 0.25) -> Notice:
+        """Push the hand with ``force`` (N) for ``duration`` seconds of simulation time."""
+        with self.lock:
+            force = np.asarray(force, float)
+            self.sim.push(force, duration)
+            self.push_force_shown = force.copy()
+            self._push_until = self.sim.time + duration
+            return self.notify("info", f"Pushed the hand with {np.linalg.norm(force):.0f} N for {duration:.2f} s")
+
+    # ------------------------------------------------------------------------------------------
+    # simulation loop
+    def advance(self, wall_dt: float, *, max_steps: int = 250) -> int:
+        """Advance the simulation by ``wall_dt`` seconds (at most ``max_steps`` physics steps).
+
+        Returns the number of physics steps taken.
+        """
+        with self.lock:
+            sim = self.sim
+            self._carry = getattr(self, "_carry", 0.0) + wall_dt
+            n = int(self._carry / sim.dt)
+            if n > max_steps:
+                n = max_steps
+                self._carry = 0.0  # the simulation is behind real time: drop the backlog
+            else:
+                self._carry -= n * sim.dt
+            for _ in range(n):
+                if self.mode in ("idle", "recording") and self.playback is None:
+                    self._follow_handle(sim.dt)
+                sim.step()
+                if self.mode == "recording":
+                    p, q = sim.ee_pose()
+                    self.recorder.sample(sim.time, p, q)
+                elif self.playback is not None:
+                    self.playback.tick()
+            if self.playback is not None and self.playback.moved_at is not None and self.train_pressed_wall is not None and self.latency_train_to_motion is None and self.job is not None and self.job.finished:
+                self.latency_train_to_motion = time.perf_counter() - self.train_pressed_wall
+            if self.mode == "recording" and self.recorder.elapsed > self.max_recording_s:
+                self.stop_recording()
+            if self.push_force_shown is not None and sim.time > self._push_until:
+                self.push_force_shown = None
+            return n
+
+    def frame(self) -> Frame:
+        """Snapshot of what the scene draws."""
+        with self.lock:
+            p, q = self.sim.ee_pose()
+            pb = self.playback
+            d = pb.desired if pb is not None else None
+            return Frame(
+                sim_time=self.sim.time,
+                joint_config=np.array(self.sim.joint_config()),
+                ee_p=np.array(p),
+                ee_q=np.array(q),
+                mode=self.mode,
+                K_p=None if d is None else np.array(d.K_p),
+                desired_p=None if d is None else np.array(d.p),
+                desired_q=None if d is None else np.array(d.q),
+                recording_path=self.recorder.path() if self.mode == "recording" else None,
+                trace=None,
+                revision=self.revision,
+                push_force=None if self.push_force_shown is None else self.push_force_shown.copy(),
+            )
+
+    def trace_arrays(self) -> dict[str, np.ndarray] | None:
+        """The current (or last) playback's trace as arrays, or None."""
+        with self.lock:
+            pb = self.playback
+            return pb.trace.arrays() if pb is not None else self.last_trace
+
+    def add_frame_listener(self, fn: Callable[[Frame], None]) -> None:
+        """Call ``fn(frame)`` from the loop thread after each frame's physics."""
+        self._listeners.append(fn)
+
+    def start_loop(self, frame_rate: float = 45.0) -> None:
+        """Start the real-time loop thread (physics, then the listeners, ``frame_rate`` times a second)."""
+        self.frame_rate = frame_rate
+        self._stop.clear()
+        self._loop_thread = threading.Thread(target=self._loop, name="sdsrm-sim-loop", daemon=True)
+        self._loop_thread.start()
+
+    def stop_loop(self) -> None:
+        """Stop the loop thread and wait for it."""
+        self._stop.set()
+        if self._loop_thread is not None:
+            self._loop_thread.join(timeout=5)
+            self._loop_thread = None
+
+    def _loop(self) -> None:
+        period = 1.0 / self.frame_rate
+        last = time.perf_counter()
+        next_frame = last
+        while not self._stop.is_set():
+            now = time.perf_counter()
+            dt, last = now - last, now
+            t_sim0 = self.sim.time
+            try:
+                self.advance(dt)
+            except Exception as exc:  # noqa: BLE001 - keep the app alive, tell the user
+                import traceback
+
+                traceback.print_exc()
+                with self.lock:
+                    if self.playback is not None:
+                        self._stop_playback(None)
+                    self.mode = "idle" if self.mode == "playing" else self.mode
+                self.notify("error", f"Simulation error: {type(exc).__name__}: {exc}")
+            self._rt_window.append((now, self.sim.time - t_sim0))
+            if self._listeners:
+                fr = self.frame()
+                for fn in list(self._listeners):
+                    try:
+                        fn(fr)
+                    except Exception:  # noqa: BLE001
+                        import traceback
+
+                        traceback.print_exc()
+            self._frame_times.append(time.perf_counter())
+            next_frame += period
+            delay = next_frame - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            else:
+                next_frame = time.perf_counter()
+
+    def measured_frame_rate(self) -> float:
+        """Frames per second of the loop over the last two seconds."""
+        ts = list(self._frame_times)
+        if len(ts) < 2:
+            return 0.0
+        return (len(ts) - 1) / (ts[-1] - ts[0])
+
+    def measured_realtime_factor(self) -> float:
+        """Simulation seconds per wall second over the loop's recent frames."""
+        w = list(self._rt_window)
+        if len(w) < 2:
+            return 0.0
+        span = w[-1][0] - w[0][0]
+        return sum(s for _, s in w[1:]) / span if span > 0 else 0.0

@@ -1,0 +1,397 @@
+"""Demonstrations on disk: one JSON file per demo, written atomically, never overwritten.
+
+A demo file holds one demonstration::
+
+    {"format": "sdsrm-demo", "version": 1, "name": "demo 1", "hidden": false,
+     "t": [...], "p": [[x, y, z], ...], "q": [[w, x, y, z], ...]}
+
+and a *bundle* (export, import, the embedded default set) holds several::
+
+    {"format": "sdsrm-demos", "version": 1, "demos": [<demo>, ...]}
+
+:class:`DemoStore` keeps a folder of demo files:
+
+- a new demo gets a fresh file name (``demo-0007.json``) created with :func:`os.link`, which
+  fails rather than replace an existing file, so a recording is never overwritten;
+- every write goes to a temporary file first and is moved into place with :func:`os.replace`
+  (or linked), so a crash leaves either the old file or the new one, never half a file;
+- a file that cannot be read is skipped with a message naming it; it is never deleted or
+  rewritten;
+- deleting a demo moves its file to ``trash/`` instead of unlinking it.
+
+Quaternions are ``(w, x, y, z)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import os
+import re
+import tempfile
+import threading
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+FORMAT_DEMO = "sdsrm-demo"
+FORMAT_BUNDLE = "sdsrm-demos"
+VERSION = 1
+MIN_SAMPLES = 2
+
+_FILE_RE = re.compile(r"^demo-(\d+)\.json$")
+
+
+class DemoFormatError(ValueError):
+    """A file or a payload is not a valid demonstration (the message says what is wrong)."""
+
+
+@dataclasses.dataclass
+class Demo:
+    """One demonstration of an end-effector pose trajectory.
+
+    Parameters
+    ----------
+    name : str
+        Name shown in the GUI; unique within a :class:`DemoStore`.
+    t : array, shape (L,)
+        Sample times in seconds, strictly increasing.
+    p : array, shape (L, 3)
+        Positions in metres, in the robot base frame.
+    q : array, shape (L, 4)
+        Unit quaternions ``(w, x, y, z)``.
+    hidden : bool
+        Hidden demos are kept but neither drawn nor used for training.
+    uid : str
+        The file stem in the store (``""`` while not stored).
+    """
+
+    name: str
+    t: np.ndarray
+    p: np.ndarray
+    q: np.ndarray
+    hidden: bool = False
+    uid: str = ""
+
+    def __post_init__(self) -> None:
+        self.t, self.p, self.q = validate_arrays(self.t, self.p, self.q, where=f"demo {self.name!r}")
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples ``L``."""
+        return int(self.t.shape[0])
+
+    @property
+    def duration(self) -> float:
+        """Duration in seconds."""
+        return float(self.t[-1] - self.t[0])
+
+    @property
+    def dt(self) -> float:
+        """Mean sampling period in seconds."""
+        return self.duration / max(self.n_samples - 1, 1)
+
+    def copy(self, **changes: Any) -> "Demo":
+        """Return a copy with some fields changed."""
+        fields = dict(name=self.name, t=self.t.copy(), p=self.p.copy(), q=self.q.copy(),
+                      hidden=self.hidden, uid=self.uid)
+        fields.update(changes)
+        return Demo(**fields)
+
+
+def validate_arrays(t: Any, p: Any, q: Any, *, where: str = "demo") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Check and normalise the arrays of a demonstration.
+
+    Parameters
+    ----------
+    t : array_like, shape (L,)
+    p : array_like, shape (L, 3)
+    q : array_like, shape (L, 4)
+        Quaternions ``(w, x, y, z)``; normalised here (they must be within 5 % of unit norm).
+    where : str
+        Names the demonstration in error messages.
+
+    Returns
+    -------
+    t, p, q : arrays of float64
+
+    Raises
+    ------
+    DemoFormatError
+        With a message naming ``where``, the field and what was expected.
+    """
+    try:
+        t = np.asarray(t, dtype=float)
+        p = np.asarray(p, dtype=float)
+        q = np.asarray(q, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise DemoFormatError(f"{where}: t, p and q must be numeric arrays ({exc})") from None
+    if t.ndim != 1:
+        raise DemoFormatError(f"{where}: t must have shape (L,), got {t.shape}")
+    n = t.shape[0]
+    if n < MIN_SAMPLES:
+        raise DemoFormatError(f"{where}: needs at least {MIN_SAMPLES} samples, got {n}")
+    if p.shape != (n, 3):
+        raise DemoFormatError(f"{where}: p must have shape ({n}, 3) to match t, got {p.shape}")
+    if q.shape != (n, 4):
+        raise DemoFormatError(f"{where}: q must have shape ({n}, 4) (w, x, y, z) to match t, got {q.shape}")
+    for label, arr in (("t", t), ("p", p), ("q", q)):
+        if not np.all(np.isfinite(arr)):
+            bad = int(np.argwhere(~np.isfinite(arr.reshape(n, -1)))[0, 0])
+            raise DemoFormatError(f"{where}: {label} is not finite at sample {bad}")
+    if np.any(np.diff(t) <= 0):
+        bad = int(np.argwhere(np.diff(t) <= 0)[0, 0]) + 1
+        raise DemoFormatError(f"{where}: t must be strictly increasing; sample {bad} is not")
+    norms = np.linalg.norm(q, axis=1)
+    if np.any(np.abs(norms - 1.0) > 0.05):
+        bad = int(np.argmax(np.abs(norms - 1.0)))
+        raise DemoFormatError(
+            f"{where}: q must hold unit quaternions (w, x, y, z); sample {bad} has norm {norms[bad]:.3f}"
+        )
+    return t, p, q / norms[:, None]
+
+
+def demo_to_dict(demo: Demo) -> dict[str, Any]:
+    """Serialise one demo to a JSON-ready dict (format ``sdsrm-demo``)."""
+    return {
+        "format": FORMAT_DEMO,
+        "version": VERSION,
+        "name": demo.name,
+        "hidden": bool(demo.hidden),
+        "t": np.round(demo.t, 6).tolist(),
+        "p": np.round(demo.p, 7).tolist(),
+        "q": np.round(demo.q, 8).tolist(),
+    }
+
+
+def demo_from_dict(d: Any, *, where: str = "demo") -> Demo:
+    """Build a :class:`Demo` from a dict as written by :func:`demo_to_dict`.
+
+    Raises
+    ------
+    DemoFormatError
+        If a key is missing or an array is malformed.
+    """
+    if not isinstance(d, dict):
+        raise DemoFormatError(f"{where}: expected a JSON object, got {type(d).__name__}")
+    fmt = d.get("format", FORMAT_DEMO)
+    if fmt != FORMAT_DEMO:
+        raise DemoFormatError(f"{where}: format is {fmt!r}, expected {FORMAT_DEMO!r}")
+    missing = [k for k in ("t", "p", "q") if k not in d]
+    if missing:
+        raise DemoFormatError(f"{where}: missing key(s) {', '.join(missing)}; a demo needs t, p and q")
+    name = str(d.get("name") or "demo")
+    t, p, q = validate_arrays(d["t"], d["p"], d["q"], where=f"{where} ({name!r})")
+    return Demo(name=name, t=t, p=p, q=q, hidden=bool(d.get("hidden", False)))
+
+
+def bundle_to_bytes(demos: Iterable[Demo]) -> bytes:
+    """Serialise demos to a bundle file (format ``sdsrm-demos``) as UTF-8 JSON bytes."""
+    payload = {"format": FORMAT_BUNDLE, "version": VERSION, "demos": [demo_to_dict(d) for d in demos]}
+    return json.dumps(payload, separators=(",", ":")).encode("utf-8")
+
+
+def parse_demo_bytes(data: bytes, *, filename: str = "upload") -> list[Demo]:
+    """Read one demo or a bundle from the content of a file.
+
+    Accepts the JSON demo and bundle formats, and ``.npz`` files with arrays ``t``, ``p``, ``q``
+    (and optionally ``name``).
+
+    Parameters
+    ----------
+    data : bytes
+        File content.
+    filename : str
+        Used to pick the format (``.npz``) and in error messages.
+
+    Returns
+    -------
+    list of Demo
+
+    Raises
+    ------
+    DemoFormatError
+        If the content is not a demo file; the message names ``filename``.
+    """
+    if filename.lower().endswith(".npz") or data[:2] == b"PK":
+        try:
+            with np.load(io.BytesIO(data), allow_pickle=False) as z:
+                missing = [k for k in ("t", "p", "q") if k not in z.files]
+                if missing:
+                    raise DemoFormatError(f"{filename}: .npz lacks array(s) {', '.join(missing)}")
+                name = str(z["name"]) if "name" in z.files else Path(filename).stem
+                t, p, q = validate_arrays(z["t"], z["p"], z["q"], where=filename)
+                return [Demo(name=name, t=t, p=p, q=q)]
+        except DemoFormatError as exc:
+            raise DemoFormatError(str(exc) if filename in str(exc) else f"{filename}: {exc}") from None
+        except Exception as exc:  # noqa: BLE001 - any reader error means "not a demo file"
+            raise DemoFormatError(f"{filename}: not a readable .npz demo file ({exc})") from None
+    try:
+        payload = json.loads(data.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise DemoFormatError(f"{filename}: not a demo file (binary content, expected JSON or .npz)") from None
+    except json.JSONDecodeError as exc:
+        raise DemoFormatError(f"{filename}: not a demo file (invalid JSON: {exc.msg} at line {exc.lineno})") from None
+    if isinstance(payload, dict) and payload.get("format") == FORMAT_BUNDLE:
+        items = payload.get("demos")
+        if not isinstance(items, list) or not items:
+            raise DemoFormatError(f"{filename}: bundle has no demos")
+        return [demo_from_dict(item, where=f"{filename}, demo {i}") for i, item in enumerate(items)]
+    if isinstance(payload, dict) and ("format" in payload or "t" in payload):
+        return [demo_from_dict(payload, where=filename)]
+    raise DemoFormatError(
+        f"{filename}: not a demo file (expected format {FORMAT_DEMO!r} or {FORMAT_BUNDLE!r})"
+    )
+
+
+def _write_bytes_atomic(path: Path, data: bytes, *, exclusive: bool) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder.
+
+    With ``exclusive`` the final name is created with :func:`os.link`, which raises
+    :class:`FileExistsError` instead of replacing an existing file.
+    """
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        if exclusive:
+            try:
+                os.link(tmp, path)
+            except (AttributeError, NotImplementedError, PermissionError):
+                # Filesystems without hard links: check-then-replace (single writer per store).
+                if path.exists():
+                    raise FileExistsError(path) from None
+                os.replace(tmp, path)
+        else:
+            os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+class DemoStore:
+    """A folder of demo files, one per demonstration.
+
+    Parameters
+    ----------
+    folder : path
+        Created if missing. Deleted demos go to ``folder/trash``.
+
+    Notes
+    -----
+    The store is thread-safe; its methods take an internal lock.
+    """
+
+    def __init__(self, folder: str | os.PathLike[str]) -> None:
+        self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.trash = self.folder / "trash"
+        self._lock = threading.RLock()
+
+    # -- reading -------------------------------------------------------------------------------
+    def load(self) -> tuple[list[Demo], list[str]]:
+        """Read every demo file of the folder, in file-name order.
+
+        Returns
+        -------
+        demos : list of Demo
+            With ``uid`` set to the file stem.
+        problems : list of str
+            One message per file that was skipped (it is left untouched).
+        """
+        demos: list[Demo] = []
+        problems: list[str] = []
+        with self._lock:
+            for path in sorted(self.folder.glob("*.json")):
+                if path.name.startswith("."):
+                    continue
+                try:
+                    items = parse_demo_bytes(path.read_bytes(), filename=path.name)
+                    if len(items) != 1:
+                        raise DemoFormatError(f"{path.name}: holds {len(items)} demos, expected one per file")
+                except (DemoFormatError, OSError) as exc:
+                    problems.append(f"Skipped {path}: {exc}. The file was left untouched.")
+                    continue
+                demo = items[0]
+                demo.uid = path.stem
+                demos.append(demo)
+        return demos, problems
+
+    def is_empty(self) -> bool:
+        """Whether the folder holds no demo file at all (readable or not, trash included)."""
+        return not any(p for p in self.folder.glob("*.json") if not p.name.startswith(".")) and not (
+            self.trash.exists() and any(self.trash.iterdir())
+        )
+
+    # -- writing -------------------------------------------------------------------------------
+    def _next_index(self) -> int:
+        used = [0]
+        for folder in (self.folder, self.trash):
+            if folder.exists():
+                for p in folder.iterdir():
+                    m = _FILE_RE.match(p.name)
+                    if m:
+                        used.append(int(m.group(1)))
+        return max(used) + 1
+
+    def add(self, demo: Demo) -> Demo:
+        """Store a new demo in a new file; its ``uid`` is set and returned in a copy.
+
+        The file name is fresh; if another process took it meanwhile the next one is used, so
+        an existing file is never replaced.
+        """
+        with self._lock:
+            data = json.dumps(demo_to_dict(demo), separators=(",", ":")).encode("utf-8")
+            index = self._next_index()
+            for _ in range(1000):
+                path = self.folder / f"demo-{index:04d}.json"
+                try:
+                    _write_bytes_atomic(path, data, exclusive=True)
+                except FileExistsError:
+                    index += 1
+                    continue
+                return demo.copy(uid=path.stem)
+            raise OSError(f"could not find a free file name in {self.folder}")
+
+    def update(self, demo: Demo) -> None:
+        """Rewrite the file of a stored demo (rename, hide) atomically."""
+        if not demo.uid:
+            raise ValueError(f"demo {demo.name!r} is not stored yet; use add()")
+        with self._lock:
+            path = self.folder / f"{demo.uid}.json"
+            if not path.exists():
+                raise FileNotFoundError(f"{path} is gone; cannot update demo {demo.name!r}")
+            data = json.dumps(demo_to_dict(demo), separators=(",", ":")).encode("utf-8")
+            _write_bytes_atomic(path, data, exclusive=False)
+
+    def delete(self, uid: str) -> Path:
+        """Move a demo's file to ``trash/`` (nothing is unlinked); returns its new path."""
+        with self._lock:
+            path = self.folder / f"{uid}.json"
+            self.trash.mkdir(exist_ok=True)
+            target = self.trash / path.name
+            n = 1
+            while target.exists():
+                target = self.trash / f"{path.stem}.{n}.json"
+                n += 1
+            os.replace(path, target)
+            return target
+
+
+def unique_name(name: str, existing: Iterable[str]) -> str:
+    """Return ``name``, or ``name (2)``, ``name (3)``, ... so that it is not in ``existing``."""
+    taken = set(existing)
+    base = name.strip() or "demo"
+    if base not in taken:
+        return base
+    m = re.match(r"^(.*) \((\d+)\)$", base)
+    stem, n = (m.group(1), int(m.group(2))) if m else (base, 1)
+    while True:
+        n += 1
+        candidate = f"{stem} ({n})"
+        if candidate not in taken:
+            return candidate

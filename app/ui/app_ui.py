@@ -1,0 +1,485 @@
+"""The Viser layer: GUI panel, handles and scene, wired to a :class:`app.session.Session`.
+
+Everything here is thin: callbacks call one session method and show the returned notice; the
+simulation loop calls :meth:`AppUI.on_frame` with a snapshot. All GUI elements are created on
+the server (not per client), so every browser tab shows and controls the same session.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+import numpy as np
+import viser
+import viser.uplot
+
+from app.playback import predict_path
+from app.session import Frame, Notice, Session
+from app.teaching import EXPLANATION, teaching_data
+from app.training import format_report
+from app.ui.scene import PALETTE, SceneView
+from app.ui.teaching_view import TeachingView
+
+_LEVEL_COLOR = {"info": "blue", "success": "green", "warning": "yellow", "error": "red"}
+_PUSH_DIRS = {
+    "+x (forward)": (1.0, 0.0, 0.0), "-x (back)": (-1.0, 0.0, 0.0),
+    "+y (left)": (0.0, 1.0, 0.0), "-y (right)": (0.0, -1.0, 0.0),
+    "+z (up)": (0.0, 0.0, 1.0), "-z (down)": (0.0, 0.0, -1.0),
+}
+
+
+class AppUI:
+    """GUI and scene of the teaching app.
+
+    Parameters
+    ----------
+    server : viser.ViserServer
+    session : Session
+    urdf : yourdfpy.URDF
+        Visual Panda.
+    objects : list of SceneObject
+        The stacking scene.
+    """
+
+    def __init__(self, server: viser.ViserServer, session: Session, urdf: Any, objects: list[Any]) -> None:
+        self.server = server
+        self.session = session
+        self.scene = SceneView(server, urdf, objects)
+        self.teaching = TeachingView(server)
+        self._lock = threading.Lock()  # serialises slow refreshes
+        self._seen_revision = -1
+        self._seen_handle_version = -1
+        self._last_slow = 0.0
+        self._last_plot = 0.0
+        self._dragging_handle = False
+        self._dragging_goal = False
+        self._prediction: dict[str, Any] | None = None
+        self._prediction_key: Any = None
+        self._prediction_busy = False
+        self._teaching_key: Any = None
+        self._frames_drawn = 0
+        self._last_trace: dict[str, np.ndarray] | None = None
+        self._build_gui()
+        self._build_handles()
+        server.initial_camera.position = (1.0, -1.05, 0.62)
+        server.initial_camera.look_at = (0.38, -0.3, 0.2)
+        session.add_frame_listener(self.on_frame)
+
+    # ===================================================================================== GUI
+    def _build_gui(self) -> None:
+        gui = self.server.gui
+        s = self.session
+        gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
+        gui.add_markdown("## SDS-RM teaching app\nTeach the Panda by dragging its hand, press **Train**, then **Play**.")
+        self.status_md = gui.add_markdown("**Status:** starting")
+        self.mode_md = gui.add_markdown("")
+
+        with gui.add_folder("Skill"):
+            self.sl_k = gui.add_slider("Gaussians", min=1, max=20, step=1, initial_value=s.train_params["n_components"])
+            self.num_gain = gui.add_number("Gain k (1/s, 0 = auto)", initial_value=0.0, min=0.0, max=20.0, step=0.1)
+            self.sl_kp = gui.add_slider("Goal stiffness (N/m)", min=200, max=3000, step=50,
+                                        initial_value=s.train_params["k_p_goal"])
+            self.cb_autoplay = gui.add_checkbox("Play after training", initial_value=s.auto_play)
+            self.btn_train = gui.add_button("Train", icon=viser.Icon.BRAIN, color="green")
+            self.progress = gui.add_progress_bar(0.0, visible=False)
+            self.report_md = gui.add_markdown("*No skill trained yet.*")
+            self.start_dd = gui.add_dropdown("Start from", options=s.start_options(), initial_value=s.start_choice)
+            self.btn_play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, color="blue")
+            self.btn_reset_goal = gui.add_button("Reset goal")
+            self.push_dir = gui.add_dropdown("Push direction", options=list(_PUSH_DIRS), initial_value="+y (left)")
+            self.push_n = gui.add_slider("Push force (N)", min=5, max=60, step=5, initial_value=30)
+            self.btn_push = gui.add_button("Push", icon=viser.Icon.HAND_FINGER)
+            self.cb_ellipsoids = gui.add_checkbox("Stiffness ellipsoids", initial_value=True)
+
+        with gui.add_folder("Teach"):
+            self.btn_record = gui.add_button("Record", icon=viser.Icon.PLAYER_RECORD, color="red",
+                                             hint="Start recording, then drag the handle at the hand")
+            self.btn_stop = gui.add_button("Stop", icon=viser.Icon.PLAYER_STOP, hint="Stop recording or playback")
+            self.demo_dd = gui.add_dropdown("Demo", options=["(none)"], initial_value="(none)")
+            self.demo_name = gui.add_text("Name", initial_value="")
+            self.btn_rename = gui.add_button("Rename")
+            self.btn_hide = gui.add_button("Hide / show")
+            self.btn_delete = gui.add_button("Delete", color="red")
+            self.demos_md = gui.add_markdown("")
+            self.upload = gui.add_upload_button("Import demos", icon=viser.Icon.UPLOAD, mime_type="*/*",
+                                                hint="A demo (.json or .npz) or a bundle exported here")
+            self.btn_export = gui.add_button("Export demos", icon=viser.Icon.DOWNLOAD)
+
+        with gui.add_folder("Messages", expand_by_default=False):
+            self.log_md = gui.add_markdown("")
+
+        with gui.add_folder("Plots", expand_by_default=False):
+            t = np.zeros(2)
+            self.plot_p = gui.add_uplot(
+                (t, t, t, t, t, t, t),
+                ({"label": "t (s)"}, {"label": "x", "stroke": "#d62728"}, {"label": "y", "stroke": "#2ca02c"},
+                 {"label": "z", "stroke": "#1f77b4"}, {"label": "x des", "stroke": "#d62728", "dash": [4, 4]},
+                 {"label": "y des", "stroke": "#2ca02c", "dash": [4, 4]}, {"label": "z des", "stroke": "#1f77b4", "dash": [4, 4]}),
+                title="Hand position (m)", aspect=1.6)
+            self.plot_q = gui.add_uplot(
+                (t, t, t, t, t),
+                ({"label": "t (s)"}, {"label": "w", "stroke": "#444444"}, {"label": "x", "stroke": "#d62728"},
+                 {"label": "y", "stroke": "#2ca02c"}, {"label": "z", "stroke": "#1f77b4"}),
+                title="Hand orientation (quaternion)", aspect=1.6)
+            self.plot_k = gui.add_uplot(
+                (t, t, t, t),
+                ({"label": "t (s)"}, {"label": "k1", "stroke": "#9467bd"}, {"label": "k2", "stroke": "#8c564b"},
+                 {"label": "k3", "stroke": "#e377c2"}),
+                title="Stiffness eigenvalues (N/m)", aspect=1.6)
+
+        with gui.add_folder("Teaching view"):
+            self.cb_teach = gui.add_checkbox("Show tangent space", initial_value=True)
+            self.teach_dd = gui.add_dropdown("Space", options=["position", "orientation"], initial_value="position")
+            self.teach_md = gui.add_markdown("*Train a skill to see what SDS-RM learned.*")
+
+        self._wire_gui()
+
+    def _tell(self, event: Any, notice: Notice | None) -> None:
+        """Show a notice: the status line for everyone, a toast for the tab that acted if bad."""
+        if notice is None:
+            return
+        client = getattr(event, "client", None)
+        if client is not None and notice.level in ("warning", "error"):
+            try:
+                client.add_notification(notice.level.capitalize(), notice.text, auto_close_seconds=8.0,
+                                        color=_LEVEL_COLOR[notice.level])
+            except Exception:  # noqa: BLE001 - a closed tab
+                pass
+
+    def _selected_uid(self) -> str | None:
+        label = self.demo_dd.value
+        for d in self.session.demos:
+            if self._demo_label(d) == label:
+                return d.uid
+        return None
+
+    @staticmethod
+    def _demo_label(d: Any) -> str:
+        return f"{d.name}{' (hidden)' if d.hidden else ''}"
+
+    def _wire_gui(self) -> None:
+        s = self.session
+
+        @self.btn_record.on_click
+        def _(event: Any) -> None:
+            self._tell(event, s.start_recording())
+
+        @self.btn_stop.on_click
+        def _(event: Any) -> None:
+            self._tell(event, s.stop())
+
+        @self.btn_train.on_click
+        def _(event: Any) -> None:
+            gain = float(self.num_gain.value)
+            s.set_train_params(n_components=int(self.sl_k.value), gain=gain if gain > 0 else None,
+                               k_p_goal=float(self.sl_kp.value))
+            s.auto_play = bool(self.cb_autoplay.value)
+            s.start_choice = self.start_dd.value
+            self._tell(event, s.train())
+
+        @self.btn_play.on_click
+        def _(event: Any) -> None:
+            s.start_choice = self.start_dd.value
+            self._tell(event, s.play(self.start_dd.value))
+
+        @self.start_dd.on_update
+        def _(event: Any) -> None:
+            s.start_choice = self.start_dd.value
+            self._prediction_key = None
+
+        @self.btn_reset_goal.on_click
+        def _(event: Any) -> None:
+            self._tell(event, s.reset_goal())
+            self._move_goal_handle()
+
+        @self.btn_push.on_click
+        def _(event: Any) -> None:
+            f = np.array(_PUSH_DIRS[self.push_dir.value]) * float(self.push_n.value)
+            self._tell(event, s.push(f))
+
+        @self.demo_dd.on_update
+        def _(event: Any) -> None:
+            uid = self._selected_uid()
+            d = s.demo(uid) if uid else None
+            self.demo_name.value = d.name if d else ""
+
+        @self.btn_rename.on_click
+        def _(event: Any) -> None:
+            uid = self._selected_uid()
+            if uid is None:
+                self._tell(event, s.notify("warning", "Choose a demo to rename"))
+                return
+            self._tell(event, s.rename_demo(uid, self.demo_name.value))
+
+        @self.btn_hide.on_click
+        def _(event: Any) -> None:
+            uid = self._selected_uid()
+            d = s.demo(uid) if uid else None
+            if d is None:
+                self._tell(event, s.notify("warning", "Choose a demo to hide or show"))
+                return
+            self._tell(event, s.set_hidden(uid, not d.hidden))
+
+        @self.btn_delete.on_click
+        def _(event: Any) -> None:
+            uid = self._selected_uid()
+            if uid is None:
+                self._tell(event, s.notify("warning", "Choose a demo to delete"))
+                return
+            self._tell(event, s.delete_demo(uid))
+
+        @self.upload.on_upload
+        def _(event: Any) -> None:
+            f = self.upload.value
+            self._tell(event, s.import_bytes(f.name or "upload", f.content))
+
+        @self.btn_export.on_click
+        def _(event: Any) -> None:
+            if event.client is None:
+                return
+            event.client.send_file_download("sdsrm_demos.json", s.export_bytes())
+
+        @self.cb_teach.on_update
+        def _(event: Any) -> None:
+            self.teaching.set_visible(bool(self.cb_teach.value))
+
+        @self.teach_dd.on_update
+        def _(event: Any) -> None:
+            self._teaching_key = None
+
+        @self.cb_ellipsoids.on_update
+        def _(event: Any) -> None:
+            self._prediction_key = None
+
+    # ================================================================================= handles
+    def _build_handles(self) -> None:
+        s = self.session
+        sc = self.server.scene
+        p, q = s.sim.ee_pose()
+        self.hand_handle = sc.add_transform_controls("/hand_handle", scale=0.18, line_width=3.0,
+                                                     position=p, wxyz=q, depth_test=False, opacity=0.9)
+        gp, gq = (s.goal_p, s.goal_q) if s.goal_p is not None else self._default_goal()
+        self.goal_handle = sc.add_transform_controls("/goal_handle", scale=0.13, line_width=2.0,
+                                                     position=gp, wxyz=gq, depth_test=False, opacity=0.8)
+        self.goal_label = sc.add_label("/goal_handle/label", "goal", position=(0.0, 0.0, 0.05))
+
+        @self.hand_handle.on_update
+        def _(event: Any) -> None:
+            self._dragging_handle = event.phase != "end"
+            s.set_handle(self.hand_handle.position, self.hand_handle.wxyz)
+
+        @self.goal_handle.on_update
+        def _(event: Any) -> None:
+            self._dragging_goal = event.phase != "end"
+            s.set_goal(self.goal_handle.position, self.goal_handle.wxyz)
+
+    def _default_goal(self) -> tuple[np.ndarray, np.ndarray]:
+        demos = self.session.visible_demos()
+        if demos:
+            return demos[0].p[-1], demos[0].q[-1]
+        p, q = self.session.sim.ee_pose()
+        return p, q
+
+    def _move_goal_handle(self) -> None:
+        s = self.session
+        if s.goal_p is not None:
+            self.goal_handle.position = s.goal_p
+            self.goal_handle.wxyz = s.goal_q
+
+    # =========================================================================== per frame
+    def on_frame(self, fr: Frame) -> None:
+        """Called by the simulation loop (its thread) after each frame's physics."""
+        s = self.session
+        with self.server.atomic():
+            self.scene.update_robot(fr.joint_config, fr.ee_p, fr.ee_q)
+            self.scene.update_hand_ellipsoid(fr.ee_p, fr.K_p if self.cb_ellipsoids.value else None,
+                                             s.train_params["k_p_goal"])
+            self.scene.update_push(fr.ee_p, fr.push_force)
+            if fr.mode in ("playing", "training"):
+                if not self._dragging_handle:
+                    self.hand_handle.position = fr.ee_p
+                    self.hand_handle.wxyz = fr.ee_q
+            elif s.handle_version != self._seen_handle_version:
+                self._seen_handle_version = s.handle_version
+                self.hand_handle.position = s.handle_p
+                self.hand_handle.wxyz = s.handle_q
+            if self.teaching.data is not None and fr.mode == "playing":
+                x = fr.ee_p if self.teaching.data.part == "position" else fr.ee_q
+                self.teaching.update_state(x)
+            elif self.teaching.data is not None:
+                self.teaching.update_state(None)
+        self._frames_drawn += 1
+        now = time.perf_counter()
+        if now - self._last_slow > 0.1:
+            self._last_slow = now
+            fr.trace = s.trace_arrays()
+            self._slow_refresh(fr)
+            if now - self._last_plot > 0.5 and fr.trace is not None:
+                self._last_plot = now
+                self._update_plots(fr.trace)
+
+    def _slow_refresh(self, fr: Frame) -> None:
+        s = self.session
+        with self.server.atomic():
+            # status line
+            rt = s.measured_realtime_factor()
+            fps = s.measured_frame_rate()
+            extra = ""
+            if s.mode == "recording":
+                extra = f" — {s.recorder.elapsed:.1f} s, {s.recorder.n_samples} samples"
+            elif s.mode == "training" and s.job is not None:
+                extra = f" — {s.job.message}"
+                self.progress.value = 100.0 * s.job.progress
+            elif s.mode == "playing" and s.playback is not None:
+                extra = f" — {s.playback.message}"
+            self.progress.visible = s.mode == "training"
+            self.status_md.content = f"**Status:** {s.status}"
+            last = list(s.notices)[-6:]
+            marks = {"info": "ℹ️", "success": "✅", "warning": "⚠️", "error": "❌"}
+            self.log_md.content = "\n\n".join(
+                f"{marks[n.level]} {time.strftime('%H:%M:%S', time.localtime(n.wall_time))} {n.text}"
+                for n in reversed(last))
+            self.mode_md.content = (f"Mode: **{s.mode}**{extra}  \nScene {fps:.0f} Hz, simulation "
+                                    f"{rt:.2f}x real time, t = {fr.sim_time:.1f} s")
+            # live paths
+            self.scene.draw_path("recording", fr.recording_path, (255, 60, 60))
+            tr = self._last_trace = fr.trace
+            if tr is not None and len(tr["t"]) > 1:
+                self.scene.draw_path("desired", tr["p_des"], (255, 255, 255), thickness=2.0)
+                self.scene.draw_path("executed", tr["p_act"], (255, 60, 200), thickness=3.5)
+            else:
+                self.scene.draw_path("desired", None, (0, 0, 0))
+                self.scene.draw_path("executed", None, (0, 0, 0))
+            if s.mode == "playing" or self._dragging_goal:
+                pass
+            elif s.goal_p is not None and not self._dragging_goal:
+                gp = self.goal_handle.position
+                if np.linalg.norm(np.asarray(gp) - s.goal_p) > 1e-9:
+                    self._move_goal_handle()
+            self.scene.draw_goal(None if s.goal_p is None else (s.goal_p, s.goal_q), s.learned_goal)
+        if fr.revision != self._seen_revision:
+            self._seen_revision = fr.revision
+            self._refresh_lists()
+        self._refresh_prediction()
+        self._refresh_teaching()
+
+    def _refresh_lists(self) -> None:
+        s = self.session
+        with s.lock:
+            demos = list(s.demos)
+            skill = s.skill
+            report = dict(s.report)
+            options = s.start_options()
+        labels = [self._demo_label(d) for d in demos] or ["(none)"]
+        if tuple(self.demo_dd.options) != tuple(labels):
+            current = self.demo_dd.value
+            self.demo_dd.options = labels
+            if current in labels:
+                self.demo_dd.value = current
+        if tuple(self.start_dd.options) != tuple(options):
+            cur = self.start_dd.value
+            self.start_dd.options = options
+            self.start_dd.value = cur if cur in options else options[0]
+        rows = ["| demo | samples | s | |", "|---|---|---|---|"]
+        for i, d in enumerate(demos):
+            r, g, b = PALETTE[i % len(PALETTE)]
+            dot = f'<span style="color:rgb({r},{g},{b})">●</span>'
+            rows.append(f"| {dot} {d.name} | {d.n_samples} | {d.duration:.1f} | {'hidden' if d.hidden else ''} |")
+        self.demos_md.content = "\n".join(rows) if demos else "*No demos: press Record and drag the hand.*"
+        colors = {d.uid: PALETTE[i % len(PALETTE)] for i, d in enumerate(demos)}
+        self.scene.draw_demos([d for d in demos if not d.hidden], colors)
+        if skill is not None and report:
+            self.report_md.content = "**Trained:** " + format_report(report)
+        if s.goal_p is None and not self._dragging_goal:
+            gp, gq = self._default_goal()
+            self.goal_handle.position, self.goal_handle.wxyz = gp, gq
+
+    # ------------------------------------------------------------------ prediction & ellipsoids
+    def _refresh_prediction(self) -> None:
+        """Predicted path from the chosen start to the (possibly switched) goal, with ellipsoids."""
+        s = self.session
+        with s.lock:
+            skill = s.skill
+            key = (id(skill), None if s.goal_p is None else tuple(np.round(s.goal_p, 4)),
+                   None if s.goal_q is None else tuple(np.round(s.goal_q, 4)), s.start_choice,
+                   bool(self.cb_ellipsoids.value), s.mode == "playing")
+            start = s._start_pose(s.start_choice) if skill is not None else None
+            if start is None and skill is not None:
+                start = s.sim.ee_pose()
+            playing_trace = self._last_trace if s.playback is not None else None
+        k_ref = s.train_params["k_p_goal"]
+        if skill is None:
+            self.scene.draw_path("predicted", None, (0, 0, 0))
+            self.scene.draw_ellipsoids(None, None, k_ref)
+            return
+        if key[-1] and playing_trace is not None and len(playing_trace["t"]) > 2:
+            # During playback: ellipsoids along the desired path actually commanded.
+            if self.cb_ellipsoids.value and time.perf_counter() - getattr(self, "_last_ell", 0.0) > 0.5:
+                self._last_ell = time.perf_counter()
+                idx = np.arange(0, len(playing_trace["t"]), 12)
+                self.scene.draw_ellipsoids(playing_trace["p_des"][idx], playing_trace["K_p"][idx], k_ref)
+            return
+        if key == self._prediction_key or self._prediction_busy:
+            return
+        self._prediction_key = key
+        self._prediction_busy = True
+
+        def work() -> None:
+            try:
+                pred = predict_path(skill, start[0], start[1])
+                self.scene.draw_path("predicted", pred["p"], (120, 200, 255), thickness=2.0)
+                if self.cb_ellipsoids.value:
+                    idx = np.arange(0, len(pred["p"]), max(len(pred["p"]) // 14, 1))
+                    self.scene.draw_ellipsoids(pred["p"][idx], pred["K_p"][idx], k_ref)
+                else:
+                    self.scene.draw_ellipsoids(None, None, k_ref)
+            except Exception as exc:  # noqa: BLE001 - a drawing aid only
+                s.notify("warning", f"Could not predict the path: {type(exc).__name__}: {exc}")
+            finally:
+                self._prediction_busy = False
+
+        threading.Thread(target=work, name="sdsrm-predict", daemon=True).start()
+
+    # --------------------------------------------------------------------------- teaching view
+    def _refresh_teaching(self) -> None:
+        s = self.session
+        with s.lock:
+            skill = s.skill
+            job = s.job
+        part = self.teach_dd.value
+        key = (id(skill), part)
+        if key == self._teaching_key:
+            return
+        self._teaching_key = key
+        if skill is None or job is None or job.prepared is None:
+            self.teaching.show_empty("Train a skill to see its tangent space here")
+            return
+        pos, ori, dt = job.prepared
+        try:
+            data = teaching_data(skill, part, pos, ori, dt)
+        except Exception as exc:  # noqa: BLE001
+            self.teach_md.content = f"Teaching view unavailable: {type(exc).__name__}: {exc}"
+            return
+        if data is None:
+            self.teaching.show_empty("This skill exposes no SDS-RM model to show")
+            self.teach_md.content = "*The trained skill does not expose its SDS-RM models.*"
+            return
+        self.teaching.show(data, int(s.train_params["n_components"]))
+        self.teach_md.content = EXPLANATION.format(part=part, unit=data.unit, gain=data.gain,
+                                                   k=int(s.train_params["n_components"]))
+
+    # ------------------------------------------------------------------------------- plots
+    def _update_plots(self, tr: dict[str, np.ndarray]) -> None:
+        t = tr["t"]
+        if len(t) < 2:
+            return
+        step = max(len(t) // 400, 1)
+        sl = slice(None, None, step)
+        pa, pd, qa = tr["p_act"][sl], tr["p_des"][sl], tr["q_act"][sl]
+        tt = t[sl]
+        lam = np.linalg.eigvalsh(0.5 * (tr["K_p"][sl] + np.swapaxes(tr["K_p"][sl], -1, -2)))
+        self.plot_p.data = (tt, pa[:, 0], pa[:, 1], pa[:, 2], pd[:, 0], pd[:, 1], pd[:, 2])
+        self.plot_q.data = (tt, qa[:, 0], qa[:, 1], qa[:, 2], qa[:, 3])
+        self.plot_k.data = (tt, lam[:, 0], lam[:, 1], lam[:, 2])

@@ -1,0 +1,189 @@
+"""Fast stand-ins for the simulation and the learner, following their interfaces.
+
+:class:`FakeSim` follows the :class:`app.playback.SimLike` protocol with first-order tracking
+of the commanded pose; :class:`FakeSkill` follows the ``sdsrm.skill.PoseSkill`` contract with
+a linear dynamical system that converges to the goal. Both are only for tests of the app's logic.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.quat import quat_distance, quat_slerp
+
+GOAL_P = np.array([0.474, 0.185, 0.155])
+GOAL_Q = np.array([-0.520, 0.542, 0.442, 0.491]) / np.linalg.norm([-0.520, 0.542, 0.442, 0.491])
+
+
+class FakeSim:
+    """A hand that moves towards the commanded pose with time constant ``tau``."""
+
+    dt = 0.001
+
+    def __init__(self, p0=(0.3, 0.0, 0.5), q0=(0.0, 1.0, 0.0, 0.0), tau: float = 0.03) -> None:
+        self.p = np.array(p0, float)
+        self.q = np.array(q0, float)
+        self.v = np.zeros(3)
+        self.target = (self.p.copy(), self.q.copy())
+        self.tau = tau
+        self.time = 0.0
+        self.push_force = np.zeros(3)
+        self.push_until = -1.0
+        self.K_p = 1000.0 * np.eye(3)
+        self.qpos = np.zeros(9)
+        self.n_steps = 0
+
+    def ee_pose(self):
+        return self.p.copy(), self.q.copy()
+
+    def ee_velocity(self):
+        return self.v.copy(), np.zeros(3)
+
+    def set_target(self, p, q, v=None, w=None, K_p=None, K_o=None):
+        self.target = (np.array(p, float), np.array(q, float))
+        if K_p is not None:
+            self.K_p = np.array(K_p, float)
+
+    def push(self, force, duration=0.2):
+        self.push_force = np.array(force, float)
+        self.push_until = self.time + duration
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            a = self.dt / self.tau
+            offset = np.zeros(3)
+            if self.time < self.push_until:
+                offset = np.linalg.solve(self.K_p, self.push_force)
+            p_new = self.p + a * (self.target[0] + offset - self.p)
+            self.v = (p_new - self.p) / self.dt
+            self.p = p_new
+            self.q = quat_slerp(self.q, self.target[1], a)
+            self.time += self.dt
+            self.n_steps += 1
+
+    def joint_config(self):
+        return self.qpos.copy()
+
+    def reset(self) -> None:
+        self.time = 0.0
+
+
+@dataclass
+class FakeDesired:
+    p: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+    K_p: np.ndarray
+    K_o: np.ndarray
+
+
+class FakeRep:
+    def __init__(self, skill: "FakeSkill", p0, q0) -> None:
+        self.skill = skill
+        self.p = np.array(p0, float)
+        self.q = np.array(q0, float)
+
+    def step(self, dt, measured_p=None, measured_q=None):
+        g, gq = self.skill.goal_position, self.skill.goal_orientation
+        v = self.skill.gain * (g - self.p)
+        self.p = self.p + dt * v
+        self.q = quat_slerp(self.q, gq, min(1.0, self.skill.gain * dt))
+        d = np.linalg.norm(g - self.p)
+        k = self.skill.k_p_goal / (1.0 + 10 * d)
+        return FakeDesired(self.p.copy(), self.q.copy(), v, np.zeros(3), k * np.eye(3), 150.0 * np.eye(3))
+
+
+class FakeSkill:
+    """A ``PoseSkill`` look-alike: straight-line convergence to the last demo point."""
+
+    def __init__(self, n_components=10, k_p_goal=1000.0, k_o_goal=150.0, gain=None, seed=0, fail=False, delay=0.0):
+        self.n_components = n_components
+        self.k_p_goal = k_p_goal
+        self.gain = gain or 2.0
+        self.fail = fail
+        self.delay = delay
+
+    def fit(self, positions, orientations, dt):
+        if self.fail:
+            raise ValueError("demo 0: something is wrong")
+        time.sleep(self.delay)
+        self.goal_position = np.mean([p[-1] for p in positions], axis=0)
+        self.goal_orientation = orientations[0][-1].copy()
+        self.fit_report = {"train_time_s": 0.01, "rmse_position_m": 0.003, "rmse_orientation_rad": 0.01}
+        self.n_fit_samples = [len(p) for p in positions]
+        self.fit_dt = dt
+        return self
+
+    def start(self, p0, q0):
+        return FakeRep(self, p0, q0)
+
+
+__all__ = ["FakeSim", "FakeSkill", "GOAL_P", "GOAL_Q", "quat_distance"]
+
+
+class SdsrmPoseSkill:
+    """A minimal pose skill on two :class:`sdsrm.SDSRM` models (position, orientation) with a
+    stiffness that grows towards the goal; a test double for ``sdsrm.skill.PoseSkill`` until the
+    real one exists (the app only uses the contract's interface)."""
+
+    def __init__(self, n_components=10, k_p_goal=1000.0, k_o_goal=150.0, gain=None, seed=0):
+        from sdsrm.manifolds import Euclidean, UnitQuaternion
+        from sdsrm.model import SDSRM
+
+        self.position_model = SDSRM(Euclidean(3), n_components, gain=gain, seed=seed)
+        self.orientation_model = SDSRM(UnitQuaternion(), n_components, gain=gain, seed=seed)
+        self.k_p_goal, self.k_o_goal = k_p_goal, k_o_goal
+
+    def fit(self, positions, orientations, dt):
+        t0 = time.perf_counter()
+        self.position_model.fit(positions, dt)
+        self.orientation_model.fit(orientations, dt)
+        self.dt = dt
+        self._spread = float(np.mean([np.linalg.norm(p[0] - p[-1]) for p in positions]))
+        self.fit_report = {"train_time_s": time.perf_counter() - t0}
+        return self
+
+    @property
+    def goal_position(self):
+        return self.position_model.goal
+
+    @goal_position.setter
+    def goal_position(self, p):
+        self.position_model.goal = p
+
+    @property
+    def goal_orientation(self):
+        return self.orientation_model.goal
+
+    @goal_orientation.setter
+    def goal_orientation(self, q):
+        self.orientation_model.goal = q
+
+    def start(self, p0, q0):
+        return _SdsrmRep(self, p0, q0)
+
+
+class _SdsrmRep:
+    def __init__(self, skill, p0, q0):
+        self.skill = skill
+        self.rp = skill.position_model.start(np.asarray(p0, float))
+        q0 = np.asarray(q0, float)
+        if np.dot(q0, skill.orientation_model.goal) < 0:
+            q0 = -q0
+        self.rq = skill.orientation_model.start(q0)
+
+    def step(self, dt, measured_p=None, measured_q=None):
+        s = self.skill
+        if measured_q is not None and np.dot(measured_q, s.orientation_model.goal) < 0:
+            measured_q = -np.asarray(measured_q)
+        p = self.rp.step(dt, measured=measured_p)
+        q = self.rq.step(dt, measured=measured_q)
+        d = np.linalg.norm(p - s.goal_position) / max(s._spread, 1e-3)
+        k = s.k_p_goal * (0.4 + 0.6 * np.exp(-3 * d))
+        K_p = np.diag([k, k * (0.7 + 0.3 * np.exp(-3 * d)), k])
+        return FakeDesired(p, q, np.asarray(self.rp.velocity, float).reshape(3),
+                           2.0 * np.asarray(self.rq.velocity, float).reshape(3), K_p, s.k_o_goal * np.eye(3))

@@ -1,0 +1,52 @@
+"""The command line and the app assembly (server, session, UI) without a browser."""
+
+import pytest
+
+from app.main import build_app, main
+from app.screenshot import free_port
+
+
+def test_help_exits_cleanly(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--help"])
+    assert info.value.code == 0
+    assert "--data" in capsys.readouterr().out
+
+
+def test_fresh_start_seeds_default_demos_then_restores(tmp_path):
+    app = build_app(tmp_path, port=free_port(), start_loop=False)
+    try:
+        assert [d.name for d in app.session.demos] == ["stack 1", "stack 2", "stack 3"]
+        app.session.rename_demo(app.session.demos[0].uid, "mine")
+    finally:
+        app.stop()
+    app = build_app(tmp_path, port=free_port(), start_loop=False)  # restart: nothing re-seeded
+    try:
+        assert [d.name for d in app.session.demos] == ["mine", "stack 2", "stack 3"]
+        assert len(list(tmp_path.glob("*.json"))) == 3
+    finally:
+        app.stop()
+
+
+def test_train_with_no_demo_in_the_running_app(tmp_path):
+    app = build_app(tmp_path, port=free_port(), seed_defaults=False, start_loop=False)
+    try:
+        n = app.session.train()
+        assert n.level == "error" and "No demonstration" in n.text
+        app.ui._slow_refresh(app.session.frame())
+        assert "No demonstration" in app.ui.status_md.content
+    finally:
+        app.stop()
+
+
+def test_corrupt_file_reported_in_the_gui(tmp_path):
+    (tmp_path / "demo-0001.json").write_text("{broken")
+    app = build_app(tmp_path, port=free_port(), start_loop=False)
+    try:
+        app.ui._slow_refresh(app.session.frame())
+        assert "unreadable" in app.ui.status_md.content
+        assert "demo-0001.json" in app.ui.log_md.content
+        assert (tmp_path / "demo-0001.json").read_text() == "{broken"
+        assert app.session.demos == []  # not seeded over: the folder was not empty
+    finally:
+        app.stop()

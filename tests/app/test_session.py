@@ -1,0 +1,201 @@
+"""The app state without a browser: recording, training, playback, goal switching, bad input."""
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from app.session import Session
+from app.storage import DemoStore
+from fakes import GOAL_P, GOAL_Q, FakeSim, FakeSkill
+
+
+def make_session(tmp_path, **kw):
+    kw.setdefault("skill_factory", lambda **p: FakeSkill(**p))
+    return Session(DemoStore(tmp_path), FakeSim(), **kw)
+
+
+def record(session, delta=(0.1, 0.05, -0.1), seconds=1.5):
+    session.start_recording()
+    p0, q0 = session.sim.ee_pose()
+    n = int(seconds / 0.02)
+    for i in range(n + 1):
+        s = i / n
+        session.set_handle(p0 + s * np.asarray(delta), q0)
+        session.advance(0.02)
+    session.advance(0.5)
+    return session.stop_recording()
+
+
+def wait_mode(session, mode, timeout=5.0):
+    t0 = time.time()
+    while session.mode != mode and time.time() - t0 < timeout:
+        session.advance(0.01)
+        time.sleep(0.002)
+    return session.mode == mode
+
+
+def test_record_saves_to_disk(tmp_path):
+    s = make_session(tmp_path)
+    n = record(s)
+    assert n.level == "success", n.text
+    assert len(s.demos) == 1 and s.demos[0].duration > 1.0
+    again = make_session(tmp_path)  # restart
+    assert [d.name for d in again.demos] == [s.demos[0].name]
+
+
+def test_too_short_recording_not_saved(tmp_path):
+    s = make_session(tmp_path)
+    s.start_recording()
+    s.advance(0.1)
+    n = s.stop_recording()
+    assert n.level == "warning" and "too short" in n.text
+    assert s.demos == [] and s.mode == "idle"
+
+
+def test_train_without_demo_is_a_clear_error(tmp_path):
+    s = make_session(tmp_path)
+    n = s.train()
+    assert n.level == "error" and "No demonstration" in n.text
+    assert s.mode == "idle"
+
+
+def test_train_then_autoplay_converges(tmp_path):
+    s = make_session(tmp_path)
+    record(s)
+    record(s, delta=(0.05, 0.1, -0.1))
+    n = s.train()
+    assert n.ok
+    assert wait_mode(s, "playing")
+    assert s.skill is not None and "Trained" in s.status or s.mode == "playing"
+    for _ in range(400):
+        s.advance(0.02)
+    pb = s.playback
+    assert pb is not None and pb.converged, pb.message
+    assert s.latency_train_to_motion is not None and s.latency_train_to_motion < 1.0
+
+
+def test_training_failure_is_a_message(tmp_path):
+    s = make_session(tmp_path, skill_factory=lambda **p: FakeSkill(fail=True))
+    record(s)
+    s.train()
+    assert wait_mode(s, "idle")
+    assert s.notices[-1].level == "error" and "something is wrong" in s.notices[-1].text
+    assert len(s.demos) == 1
+
+
+def test_goal_switch_during_playback(tmp_path):
+    s = make_session(tmp_path, auto_play=False)
+    record(s)
+    s.train()
+    s.job.wait(5)
+    assert s.skill is not None
+    assert s.play("current pose").ok
+    s.advance(0.3)
+    new_p = s.goal_p + np.array([0.05, -0.05, 0.02])
+    s.set_goal(new_p, s.goal_q)
+    for _ in range(300):
+        s.advance(0.02)
+    p, _ = s.sim.ee_pose()
+    assert np.linalg.norm(p - new_p) < 0.005
+    assert s.playback.converged
+
+
+def test_play_from_demo_start_approaches_first(tmp_path):
+    s = make_session(tmp_path, auto_play=False)
+    record(s)
+    s.train()
+    s.job.wait(5)
+    s.advance(0.1)
+    start = s.demos[0].p[0]
+    assert s.play("first demo").ok
+    assert s.playback.phase == "approach"
+    for _ in range(200):
+        s.advance(0.02)
+        if s.playback.phase == "running":
+            break
+    assert s.playback.phase == "running"
+    tr = s.playback.trace.arrays()
+    assert np.min(np.linalg.norm(tr["p_act"] - start, axis=1)) < 0.012
+
+
+def test_push_and_stop(tmp_path):
+    s = make_session(tmp_path, auto_play=False)
+    record(s)
+    s.train()
+    s.job.wait(5)
+    s.play("current pose")
+    for _ in range(200):
+        s.advance(0.02)
+    assert s.push(np.array([30.0, 0, 0])).ok
+    s.advance(0.1)
+    assert s.frame().push_force is not None
+    for _ in range(100):
+        s.advance(0.02)
+    assert s.frame().push_force is None
+    s.stop()
+    assert s.mode == "idle" and s.playback is None and s.last_trace is not None
+
+
+def test_rename_hide_delete_import_export(tmp_path):
+    s = make_session(tmp_path)
+    record(s)
+    uid = s.demos[0].uid
+    assert s.rename_demo(uid, "reach").ok
+    record(s)
+    assert s.rename_demo(s.demos[1].uid, "reach").ok
+    assert [d.name for d in s.demos] == ["reach", "reach (2)"]
+    assert s.set_hidden(uid, True).ok
+    assert len(s.visible_demos()) == 1
+    data = s.export_bytes()
+    assert s.delete_demo(uid).ok
+    assert (tmp_path / "trash" / f"{uid}.json").exists()
+    n = s.import_bytes("all.json", data)
+    assert n.ok and len(s.demos) == 3
+    bad = s.import_bytes("cat.png", b"\x89PNG....")
+    assert bad.level == "error" and "cat.png" in bad.text and len(s.demos) == 3
+    s.set_hidden(s.demos[0].uid, True)
+    s.set_hidden(s.demos[1].uid, True)
+    s.set_hidden(s.demos[2].uid, True)
+    n = s.train()
+    assert n.level == "error" and "hidden" in n.text
+
+
+def test_concurrent_callbacks_and_loop(tmp_path):
+    s = make_session(tmp_path)
+    record(s)
+    s.start_loop(frame_rate=100)
+    frames = []
+    s.add_frame_listener(frames.append)
+    errors = []
+
+    def tab(i):
+        try:
+            for _ in range(20):
+                s.train()
+                s.set_goal(GOAL_P + 0.01 * i, GOAL_Q)
+                s.play()
+                s.push(np.array([5.0, 0, 0]))
+                s.frame()
+        except Exception as exc:  # pragma: no cover - the test fails below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=tab, args=(i,)) for i in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    time.sleep(0.3)
+    s.stop_loop()
+    assert errors == []
+    assert len(frames) > 10
+    assert s.measured_frame_rate() > 30
+    assert len(s.demos) == 1
+
+
+def test_corrupt_file_reported(tmp_path):
+    (tmp_path / "demo-0001.json").write_text("{not json")
+    s = make_session(tmp_path)
+    assert any("demo-0001.json" in n.text and n.level == "warning" for n in s.notices)
+    assert (tmp_path / "demo-0001.json").read_text() == "{not json"
