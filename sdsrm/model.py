@@ -4,8 +4,10 @@ The estimator works in a **chart**: coordinates ``c`` of the tangent space at th
 (``c = Log_g(x)``, the released code's choice and the default) or of one fixed tangent space
 (the "Lie algebra", ``c = Log_e(x) - Log_e(g)``, for the paper's Section 5.4 comparison). In
 the chart the goal is the origin, the base DS (eq. 8) is ``da/dt = -k a`` (exactly so in the
-goal chart, where geodesics to the goal are straight lines), discretised as eq. 13:
-``a_{l+1} = (1 - k dt) a_l``.
+goal chart, where geodesics to the goal are straight lines). Eq. 13's step
+``a_{l+1} = Exp_{a_l}(dt k Log_{a_l}(g))`` is ``(1 - k dt) a_l`` there; we use the exact flow
+``a_{l+1} = exp(-k dt) a_l`` instead, so that a reproduction at another sampling time (the
+data-efficiency test) follows the same motion in time.
 
 A GMM on the pairs (base coordinates, demonstration coordinates) gives the diffeomorphism
 ``psi`` by GMR; ``psi(0) = 0`` holds exactly (one component's mean is pinned to the origin
@@ -29,6 +31,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Literal
 
@@ -107,9 +110,10 @@ class SDSRM:
         kept (``reg_``, scores in ``reg_scores_``): widely spread demonstrations (LASA) want a
         tiny one, a few similar ones (a teacher's three) a larger one.
     max_iter, tol : int, float
-        EM stopping rule. EM is stopped after 30 iterations by default: on the Riemannian LASA
-        benchmark more iterations did not lower the reproduction error (measured with
-        ``sdsrm-bench rlasa``), and they cost most of the training time.
+        EM stopping rule (at most 30 iterations, relative log-likelihood change 1e-5): on the
+        Riemannian LASA benchmark more iterations or a tighter tolerance did not lower the
+        reproduction error (measured with ``sdsrm-bench rlasa``), and EM is most of the
+        training time.
     seed : int
         Seed of the GMM initialisation.
     identity_reg : float
@@ -145,7 +149,7 @@ class SDSRM:
         inverse: Inverse = "newton",
         reg: float | tuple[float, ...] = (1e-7, 1e-4),
         max_iter: int = 30,
-        tol: float = 1e-8,
+        tol: float = 1e-5,
         seed: int = 0,
         inverse_prior: float = 10.0,
         identity_reg: float = 1e-6,
@@ -178,7 +182,7 @@ class SDSRM:
         self.background_weight = float(background_weight)
 
     # ------------------------------------------------------------------------ fitting
-    def fit(self, demos: list[ArrayLike], dt: float, goal: ArrayLike | None = None) -> SDSRM:
+    def fit(self, demos: Sequence[ArrayLike], dt: float, goal: ArrayLike | None = None) -> SDSRM:
         """Learn the skill.
 
         Parameters
@@ -221,13 +225,11 @@ class SDSRM:
             )
         durations = [(len(c) - 1) * dt for c in coords]
         k = self.gain if self.gain is not None else float(np.log(1.0 / BASE_DECAY_AT_END) / np.mean(durations))
-        if k * dt >= 1.0:
-            raise ValueError(f"gain * dt = {k * dt:.3g} must be < 1 for the discrete base DS (eq. 13)")
         self.gain_ = float(k)
         self.dt_ = float(dt)
 
-        # Base trajectories (eq. 13) from each demonstration's first point.
-        base = [c[0][None, :] * (1.0 - k * dt) ** np.arange(len(c))[:, None] for c in coords]
+        # Base trajectories (eq. 13, exact flow) from each demonstration's first point.
+        base = [c[0][None, :] * np.exp(-k * dt * np.arange(len(c)))[:, None] for c in coords]
         a = np.concatenate(base)
         b = np.concatenate(coords)
         scale = float(np.sqrt(np.mean(b * b)))
@@ -381,7 +383,9 @@ class SDSRM:
         b = np.asarray(b, dtype=float)
         return self.scale_ * (self._backward.predict(b / self.scale_) - self._backward_offset)
 
-    def psi_inverse(self, b: ArrayLike, prior: ArrayLike | None = None, max_iter: int = 50) -> tuple[Array, Array]:
+    def psi_inverse(
+        self, b: ArrayLike, prior: ArrayLike | None = None, max_iter: int = 50, prior_weight: float | None = None
+    ) -> tuple[Array, Array]:
         """The base state ``a`` for the point ``b`` and the residual ``b - psi(a)``.
 
         With ``inverse="newton"``, ``a`` minimises ``|psi(a) - b|^2 + mu |a - prior|^2`` in
@@ -399,6 +403,8 @@ class SDSRM:
         prior : array, shape (..., dim), optional
             Where ``a`` is expected: the current state when re-anchoring; default ``b`` itself
             (``psi`` is close to the identity at the demonstrations' starts, where ``a_1 = b_1``).
+        prior_weight : float, optional
+            ``mu``; default ``inverse_prior``. 0 asks for the exact inverse.
 
         Returns
         -------
@@ -413,22 +419,22 @@ class SDSRM:
         else:
             target = flat + self._forward_offset
             pri = flat if prior is None else np.asarray(prior, dtype=float).reshape(-1, self.manifold.dim) / self.scale_
-            a, cost = self._newton(target, pri.copy(), pri, max_iter)
+            mu = self.inverse_prior if prior_weight is None else float(prior_weight)
+            a, cost = self._newton(target, pri.copy(), pri, max_iter, mu)
             # With a prior the objective is dominated near it; without, psi may have several
             # branches, so the swapped-GMR guess gets a second chance where no exact root was found.
-            todo = np.flatnonzero(cost > INVERSE_TOL**2) if self.inverse_prior == 0.0 else np.zeros(0, int)
+            todo = np.flatnonzero(cost > INVERSE_TOL**2) if mu == 0.0 else np.zeros(0, int)
             if todo.size:
                 guess_gmr = self._backward.predict(flat[todo]) - self._backward_offset
-                a2, cost2 = self._newton(target[todo], guess_gmr, pri[todo], max_iter)
+                a2, cost2 = self._newton(target[todo], guess_gmr, pri[todo], max_iter, mu)
                 better = cost2 < cost[todo]
                 a[todo[better]] = a2[better]
         a_chart = (a * self.scale_).reshape(shape)
         return a_chart, b - self.psi(a_chart)
 
-    def _newton(self, target: Array, a0: Array, prior: Array, max_iter: int) -> tuple[Array, Array]:
+    def _newton(self, target: Array, a0: Array, prior: Array, max_iter: int, mu: float) -> tuple[Array, Array]:
         """Damped Gauss-Newton on ``|G(a) - target|^2 + mu |a - prior|^2``, batched ``(B, d)``."""
         fwd = self._forward
-        mu = self.inverse_prior
         a = a0.copy()
         y, jac = fwd.predict_with_jacobian(a)
         res = y - target
@@ -465,7 +471,12 @@ class SDSRM:
 
     # --------------------------------------------------------------------- reproduction
     def velocity(self, x: ArrayLike) -> Array:
-        """The learned vector field (eq. 11) in chart coordinates.
+        """The learned vector field (eq. 11) in chart coordinates, stateless.
+
+        ``a = psi^-1(b)`` is the exact Newton inverse (whatever ``inverse_prior``), so this is
+        eq. 11 wherever ``psi`` is invertible; elsewhere the residual term ``-k r`` is added.
+        A reproduction (:meth:`rollout`, :meth:`start`) carries its state instead of solving
+        for it at every point, which is faster and keeps the anchoring it started with.
 
         Parameters
         ----------
@@ -478,17 +489,21 @@ class SDSRM:
         """
         self._check_fitted()
         c = self._to_chart_checked(np.asarray(x, dtype=float), what="point")
-        a, r = self.psi_inverse(c)
+        a, r = self.psi_inverse(c, prior_weight=0.0)
         _, jac = self.psi_with_jacobian(a)
         return -self.gain_ * (np.einsum("...ij,...j->...i", jac, a) + r)
 
     def step(self, x: ArrayLike, dt: float | None = None) -> Array:
-        """One step of the closed-loop DS from ``x`` (eqs. 11-13); shape as ``x``."""
+        """One step of the closed-loop DS from ``x`` (eqs. 11-13), stateless; shape as ``x``.
+
+        Like :meth:`velocity` it solves ``a = psi^-1(b)`` exactly, then advances ``(a, r)`` by
+        ``dt`` along the base flow.
+        """
         self._check_fitted()
         dt = self._check_dt(dt)
         c = self._to_chart_checked(np.asarray(x, dtype=float), what="point")
-        a, r = self.psi_inverse(c)
-        decay = 1.0 - self.gain_ * dt
+        a, r = self.psi_inverse(c, prior_weight=0.0)
+        decay = np.exp(-self.gain_ * dt)
         return self.from_chart(self.psi(decay * a) + decay * r)
 
     def start(self, x0: ArrayLike, mode: Mode = "closed_loop", reanchor_tol: float | None = None) -> Reproduction:
@@ -534,8 +549,6 @@ class SDSRM:
             return self.dt_
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a positive number, got {dt!r}")
-        if self.gain_ * dt >= 1.0:
-            raise ValueError(f"gain * dt = {self.gain_ * dt:.3g} must be < 1; use a smaller dt")
         return float(dt)
 
     # --------------------------------------------------------------------- save / load
@@ -698,7 +711,7 @@ class Reproduction:
         dt = model._check_dt(dt)
         if measured is not None and self.mode == "closed_loop":
             self._reanchor(np.asarray(measured, dtype=float))
-        decay = 1.0 - model.gain_ * dt
+        decay = np.exp(-model.gain_ * dt)
         if self.mode == "closed_loop":
             self.a = decay * self.a
             self.r = decay * self.r
@@ -725,13 +738,13 @@ class Reproduction:
     def run(self, n_steps: int, dt: float) -> Array:
         """``n_steps`` samples from the current state (row 0 the current point), vectorised.
 
-        The base state is known in closed form, ``a_l = (1 - k dt)^l a_0``, so every sample is
+        The base state is known in closed form, ``a_l = exp(-k dt l) a_0``, so every sample is
         computed in one batched evaluation of ``psi``; the result equals ``n_steps - 1`` calls of
         :meth:`step` (tested). It does not advance this object's state.
         """
         model = self.model
         m = model.manifold
-        decay = (1.0 - model.gain_ * dt) ** np.arange(1, n_steps)[:, None, None]  # (n-1, 1, 1)
+        decay = np.exp(-model.gain_ * dt * np.arange(1, n_steps))[:, None, None]  # (n-1, 1, 1)
         if n_steps > 1:
             if self.mode == "closed_loop":
                 c = model.psi(decay * self.a[None]) + decay * self.r[None]
