@@ -1,0 +1,7 @@
+"""``python -m sdsrm.bench`` is ``sdsrm-bench``."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

@@ -1,0 +1,408 @@
+"""The methods compared on the Riemannian LASA benchmark, behind one small interface.
+
+Every method is built for one manifold, learns from a list of demonstrations sampled at ``dt``
+and reproduces a motion from a start point::
+
+    m = make_method("SDS-RM", manifold)
+    m.fit(demos, dt)                 # demos: list of arrays (L, *manifold.point_shape)
+    y = m.reproduce(x0, n_steps, dt) # (n_steps, *manifold.point_shape), y[0] == x0 (*)
+
+(*) except for the time-driven R-GMM, which ignores ``x0``: it outputs the same trajectory
+whatever the start (as the paper notes).
+
+Methods
+-------
+``SDS-RM``
+    :class:`sdsrm.SDSRM` on the manifold, K = 10.
+``DS+Normalize`` (unit quaternions)
+    The same Euclidean DS (``SDSRM(Euclidean(4))``: base DS eq. 7 + Euclidean GMM
+    diffeomorphism) on the raw 4-D quaternion, renormalised after every step; the normalised
+    point is fed back as the measured state of the closed loop (``SDSRM.start``).
+``DS+Cholesky`` (SPD)
+    ``SDSRM(Euclidean(3))`` on ``[L11, L22, sqrt2 L21]`` of the Cholesky factor ``S = L L^T``,
+    rebuilt into ``L L^T`` after every step.
+``R-GMM``
+    Time-driven GMR in the goal tangent space: a K = 10 GMM on ``[t, Log_g(x)]`` with
+    :class:`sdsrm.gmm.GaussianMixture`, regressed by :class:`sdsrm.gmr.GMR` and mapped back with
+    ``Exp_g``. The time is clamped to the demonstrated duration for longer rollouts.
+``DMP`` (unit quaternions, optional peer)
+    The quaternion ``CartesianDMP`` of ``movement-primitives`` (Ude et al. 2014), learnt from the
+    mean demonstration (a DMP learns one demonstration, like FDM in the paper) and started from
+    each demo's own first point.
+
+FDM and E-FLOW are not implemented (see :data:`NOT_IMPLEMENTED`).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from typing import Any, ClassVar, cast
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..manifolds import SPD, Euclidean, Manifold, UnitQuaternion
+
+Array = NDArray[np.float64]
+
+#: Methods of the paper's Table 3 that this benchmark leaves out, with the reason.
+NOT_IMPLEMENTED: dict[str, str] = {
+    "FDM": "fast diffeomorphic matching (Perrin & Schlehuber-Caissier 2016): the paper ran code "
+    "provided by its authors; it is not re-implemented here",
+    "E-FLOW": "Euclideanizing flows (Rana et al. 2020) needs a deep-learning stack (PyTorch) "
+    "that this project does not depend on",
+}
+
+
+def _check_demos(demos: Sequence[ArrayLike], manifold: Manifold) -> list[Array]:
+    out: list[Array] = []
+    for i, d in enumerate(demos):
+        a = np.asarray(d, dtype=float)
+        if a.ndim != 1 + len(manifold.point_shape) or a.shape[1:] != manifold.point_shape:
+            raise ValueError(
+                f"demo {i} has shape {a.shape}; expected (L, {', '.join(map(str, manifold.point_shape))}) "
+                f"for {manifold!r}"
+            )
+        if a.shape[0] < 2:
+            raise ValueError(f"demo {i} has {a.shape[0]} samples; need at least 2")
+        out.append(a)
+    if not out:
+        raise ValueError("no demonstrations given")
+    return out
+
+
+class Method(ABC):
+    """A learning method of the benchmark.
+
+    Parameters
+    ----------
+    manifold : Manifold
+        The manifold of the demonstrations.
+    n_components : int
+        Gaussians of the mixture (K = 10 in the paper).
+    seed : int
+        Seed of the mixture initialisation.
+    """
+
+    #: Name shown in tables and used on the command line.
+    name: ClassVar[str]
+    #: Which benchmark manifolds (``"uq"``, ``"spd"``) the method applies to.
+    manifolds: ClassVar[tuple[str, ...]] = ("uq", "spd")
+    #: Whether the method is an optional peer whose package may be missing.
+    optional: ClassVar[bool] = False
+
+    def __init__(self, manifold: Manifold, *, n_components: int = 10, seed: int = 0) -> None:
+        self.manifold = manifold
+        self.n_components = int(n_components)
+        self.seed = int(seed)
+
+    @classmethod
+    def available(cls) -> tuple[bool, str]:
+        """Whether the method can run here, and a note if not."""
+        return True, ""
+
+    @abstractmethod
+    def fit(self, demos: Sequence[ArrayLike], dt: float) -> Method:
+        """Learn from demonstrations.
+
+        Parameters
+        ----------
+        demos : list of arrays, each shape (L, *point_shape)
+            Demonstrations that end at a common goal.
+        dt : float
+            Sampling time (s).
+
+        Returns
+        -------
+        Method
+            ``self``.
+        """
+
+    @abstractmethod
+    def reproduce(self, x0: ArrayLike, n_steps: int, dt: float) -> Array:
+        """Generate a motion.
+
+        Parameters
+        ----------
+        x0 : array, shape point_shape
+            Start point.
+        n_steps : int
+            Number of samples to return, including the start.
+        dt : float
+            Sampling time (s); may differ from the training one.
+
+        Returns
+        -------
+        array, shape (n_steps, *point_shape)
+        """
+
+    def reproduce_many(self, x0s: ArrayLike, n_steps: int, dt: float) -> Array:
+        """:meth:`reproduce` for several starts ``(B, *point_shape)`` -> ``(B, n_steps, *point_shape)``.
+
+        The default loops over the starts; methods with a batched rollout override it.
+        """
+        return np.stack([self.reproduce(x, n_steps, dt) for x in np.asarray(x0s, dtype=float)])
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.manifold!r}, n_components={self.n_components})"
+
+
+# --------------------------------------------------------------------------------- SDS-RM
+class SDSRMMethod(Method):
+    """SDS-RM (ours): :class:`sdsrm.SDSRM` with its defaults, closed-loop rollout.
+
+    Extra keyword arguments are passed to :class:`sdsrm.SDSRM` (e.g. ``gain``, ``inverse``).
+    """
+
+    name = "SDS-RM"
+
+    def __init__(self, manifold: Manifold, *, n_components: int = 10, seed: int = 0, **model_kwargs: Any) -> None:
+        super().__init__(manifold, n_components=n_components, seed=seed)
+        self.model_kwargs = model_kwargs
+
+    def fit(self, demos: Sequence[ArrayLike], dt: float) -> SDSRMMethod:
+        from ..model import SDSRM
+
+        demos_ = _check_demos(demos, self.manifold)
+        self.model_ = SDSRM(self.manifold, n_components=self.n_components, seed=self.seed, **self.model_kwargs)
+        # cast: SDSRM.fit is annotated list[ArrayLike], which list[Array] does not match (invariance).
+        self.model_.fit(cast("list[ArrayLike]", demos_), dt)
+        return self
+
+    def reproduce(self, x0: ArrayLike, n_steps: int, dt: float) -> Array:
+        return np.asarray(self.model_.rollout(np.asarray(x0, dtype=float), int(n_steps), dt))
+
+    def reproduce_many(self, x0s: ArrayLike, n_steps: int, dt: float) -> Array:
+        return np.asarray(self.model_.rollout(np.asarray(x0s, dtype=float), int(n_steps), dt))
+
+
+# ------------------------------------------------------------------ Euclidean baselines
+class _EuclideanDS(Method):
+    """A Euclidean SDS-RM on a vector representation, mapped back to the manifold every step."""
+
+    def __init__(self, manifold: Manifold, *, n_components: int = 10, seed: int = 0, **model_kwargs: Any) -> None:
+        super().__init__(manifold, n_components=n_components, seed=seed)
+        self.model_kwargs = model_kwargs
+
+    @abstractmethod
+    def _encode(self, x: Array) -> Array:
+        """Points ``(..., *point_shape)`` to vectors ``(..., n)``."""
+
+    @abstractmethod
+    def _decode(self, v: Array) -> Array:
+        """Vectors ``(..., n)`` to points on the manifold ``(..., *point_shape)``."""
+
+    def fit(self, demos: Sequence[ArrayLike], dt: float) -> _EuclideanDS:
+        from ..model import SDSRM
+
+        vecs = [self._encode(d) for d in _check_demos(demos, self.manifold)]
+        self.model_ = SDSRM(Euclidean(vecs[0].shape[1]), n_components=self.n_components, seed=self.seed, **self.model_kwargs)
+        self.model_.fit(cast("list[ArrayLike]", vecs), dt)
+        return self
+
+    def reproduce(self, x0: ArrayLike, n_steps: int, dt: float) -> Array:
+        return self.reproduce_many(np.asarray(x0, dtype=float)[None], n_steps, dt)[0]
+
+    def reproduce_many(self, x0s: ArrayLike, n_steps: int, dt: float) -> Array:
+        # The Euclidean DS run as on a robot (sdsrm.SDSRM.start): after every step the point is
+        # mapped back onto the manifold (the baseline's "extra normalisation step") and fed back
+        # as the measured state, so the next step starts from the projected point.
+        x = self._encode(self._decode(self._encode(np.asarray(x0s, dtype=float))))
+        rep = self.model_.start(x)
+        out = [self._decode(x)]
+        for _ in range(int(n_steps) - 1):
+            x = self._encode(self._decode(np.asarray(rep.step(dt, measured=x))))
+            out.append(self._decode(x))
+        return np.stack(out, axis=1)
+
+
+class DSNormalize(_EuclideanDS):
+    """DS+Normalize: a Euclidean DS on the raw quaternion ``(w, x, y, z)``, renormalised each step."""
+
+    name = "DS+Normalize"
+    manifolds = ("uq",)
+
+    def _encode(self, x: Array) -> Array:
+        return np.asarray(x, dtype=float)
+
+    def _decode(self, v: Array) -> Array:
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def cholesky_vector(s: ArrayLike) -> Array:
+    """``[L11, L22, sqrt2 L21]`` of the Cholesky factor of 2x2 SPD matrices; ``(..., 2, 2) -> (..., 3)``."""
+    low = np.linalg.cholesky(np.asarray(s, dtype=float))
+    return np.stack([low[..., 0, 0], low[..., 1, 1], np.sqrt(2.0) * low[..., 1, 0]], axis=-1)
+
+
+def cholesky_rebuild(v: ArrayLike) -> Array:
+    """``L L^T`` from ``[L11, L22, sqrt2 L21]``; ``(..., 3) -> (..., 2, 2)``."""
+    v = np.asarray(v, dtype=float)
+    low = np.zeros((*v.shape[:-1], 2, 2))
+    low[..., 0, 0] = v[..., 0]
+    low[..., 1, 1] = v[..., 1]
+    low[..., 1, 0] = v[..., 2] / np.sqrt(2.0)
+    return low @ np.swapaxes(low, -1, -2)
+
+
+class DSCholesky(_EuclideanDS):
+    """DS+Cholesky: a Euclidean DS on the Mandel-style vector of the Cholesky factor (SPD(2))."""
+
+    name = "DS+Cholesky"
+    manifolds = ("spd",)
+
+    def __init__(self, manifold: Manifold, **kwargs: Any) -> None:
+        if not (isinstance(manifold, SPD) and manifold.n == 2):
+            raise ValueError(f"DS+Cholesky is implemented for SPD(2), got {manifold!r}")
+        super().__init__(manifold, **kwargs)
+
+    def _encode(self, x: Array) -> Array:
+        return cholesky_vector(x)
+
+    def _decode(self, v: Array) -> Array:
+        return cholesky_rebuild(v)
+
+
+# ------------------------------------------------------------------------------- R-GMM
+class RGMM(Method):
+    """Time-driven GMR in the tangent space at the goal (R-GMM of the paper, simplified).
+
+    Parameters
+    ----------
+    manifold : Manifold
+    n_components : int
+    seed : int
+    scale : float or None
+        Coordinates are divided by this before fitting (``None``: 100 for SPD, 1 otherwise, so
+        that the covariance regulariser acts on data of size about 1).
+    """
+
+    name = "R-GMM"
+
+    def __init__(self, manifold: Manifold, *, n_components: int = 10, seed: int = 0, scale: float | None = None) -> None:
+        super().__init__(manifold, n_components=n_components, seed=seed)
+        self.scale = float(scale) if scale is not None else (100.0 if isinstance(manifold, SPD) else 1.0)
+
+    def fit(self, demos: Sequence[ArrayLike], dt: float) -> RGMM:
+        from ..gmm import GaussianMixture
+        from ..gmr import GMR
+
+        demos_ = _check_demos(demos, self.manifold)
+        m = self.manifold
+        self.goal_ = m.mean(np.stack([d[-1] for d in demos_]))
+        rows = []
+        for d in demos_:
+            t = dt * np.arange(d.shape[0])
+            rows.append(np.column_stack([t, m.log_coords(self.goal_, d) / self.scale]))
+        data = np.concatenate(rows)
+        self.t_end_ = float(max(dt * (d.shape[0] - 1) for d in demos_))
+        gmm = GaussianMixture(self.n_components, seed=self.seed).fit(data)
+        self.gmr_ = GMR(gmm, in_dims=[0], out_dims=list(range(1, data.shape[1])))
+        return self
+
+    def reproduce(self, x0: ArrayLike, n_steps: int, dt: float) -> Array:
+        t = np.minimum(dt * np.arange(int(n_steps)), self.t_end_)
+        coords = self.gmr_.predict(t[:, None]) * self.scale
+        return np.asarray(self.manifold.exp_coords(self.goal_, coords))
+
+
+# --------------------------------------------------------------------------------- DMP
+class QuaternionDMP(Method):
+    """The quaternion DMP (``movement_primitives.dmp.CartesianDMP``) as an optional peer.
+
+    Learns the mean demonstration (mean of the goal-tangent coordinates per time step, mapped
+    back with ``Exp_g``) with zero positions, ``n_weights_per_dim = n_components``, and is
+    started from each demo's own first point. The reproduction runs for
+    ``(n_steps - 1) dt`` seconds; the DMP's execution time is the demonstrated duration.
+    """
+
+    name = "DMP"
+    manifolds = ("uq",)
+    optional = True
+
+    @classmethod
+    def available(cls) -> tuple[bool, str]:
+        try:
+            import movement_primitives.dmp  # noqa: F401
+            import pytransform3d  # noqa: F401
+        except ImportError as exc:
+            return False, f"the DMP peer needs `pip install movement-primitives pytransform3d` ({exc})"
+        return True, ""
+
+    def __init__(self, manifold: Manifold, *, n_components: int = 10, seed: int = 0) -> None:
+        if not isinstance(manifold, UnitQuaternion):
+            raise ValueError(f"the quaternion DMP needs UnitQuaternion(), got {manifold!r}")
+        super().__init__(manifold, n_components=n_components, seed=seed)
+
+    def fit(self, demos: Sequence[ArrayLike], dt: float) -> QuaternionDMP:
+        from movement_primitives.dmp import CartesianDMP
+
+        demos_ = _check_demos(demos, self.manifold)
+        n = min(d.shape[0] for d in demos_)
+        m = self.manifold
+        goal = m.mean(np.stack([d[-1] for d in demos_]))
+        mean_coords = np.mean([m.log_coords(goal, d[:n]) for d in demos_], axis=0)
+        q = m.exp_coords(goal, mean_coords)
+        y = np.hstack([np.zeros((n, 3)), q])
+        t = dt * np.arange(n)
+        self.dmp_ = CartesianDMP(execution_time=float(t[-1]), dt=dt, n_weights_per_dim=self.n_components)
+        self.dmp_.imitate(t, y)
+        self.goal_y_ = y[-1].copy()
+        return self
+
+    def reproduce(self, x0: ArrayLike, n_steps: int, dt: float) -> Array:
+        n_steps = int(n_steps)
+        start = np.concatenate([np.zeros(3), np.asarray(x0, dtype=float)])
+        self.dmp_.dt_ = dt
+        self.dmp_.configure(start_y=start, goal_y=self.goal_y_)
+        _, y = self.dmp_.open_loop(run_t=dt * (n_steps - 1))
+        q = np.asarray(y[:, 3:], dtype=float)
+        if q.shape[0] >= n_steps:
+            q = q[:n_steps]
+        else:  # pad with the last sample (rounding of run_t / dt)
+            q = np.vstack([q, np.repeat(q[-1:], n_steps - q.shape[0], axis=0)])
+        q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+        # movement_primitives may return either sign; keep the hemisphere of the start.
+        flip = np.sum(q * q[:1], axis=-1) < 0.0
+        q[flip] *= -1.0
+        return q
+
+
+#: All methods, by name (the order of the tables).
+METHODS: dict[str, type[Method]] = {
+    cls.name: cls for cls in (SDSRMMethod, DSNormalize, DSCholesky, RGMM, QuaternionDMP)
+}
+
+
+def sdsrm_settings(**overrides: Any) -> str:
+    """The keyword settings of :class:`sdsrm.SDSRM` the SDS-RM method uses (its defaults + overrides)."""
+    import inspect
+
+    from ..model import SDSRM
+
+    params = {
+        k: v.default
+        for k, v in inspect.signature(SDSRM.__init__).parameters.items()
+        if k not in ("self", "manifold") and v.default is not inspect.Parameter.empty
+    }
+    params.update(overrides)
+    return ", ".join(f"{k}={v!r}" for k, v in params.items())
+
+
+def method_names(manifold: str | None = None) -> list[str]:
+    """Names of the methods that apply to a benchmark manifold (``"uq"``/``"spd"``), or all."""
+    return [n for n, c in METHODS.items() if manifold is None or manifold in c.manifolds]
+
+
+def resolve_method(name: str) -> type[Method]:
+    """The method class of a name (case-insensitive), with a clear error for unknown names."""
+    for n, c in METHODS.items():
+        if n.lower() == name.lower():
+            return c
+    raise ValueError(f"unknown method {name!r}; valid: {', '.join(METHODS)}")
+
+
+def make_method(name: str, manifold: Manifold, **kwargs: Any) -> Method:
+    """Instantiate a method by name for a manifold."""
+    return resolve_method(name)(manifold, **kwargs)
