@@ -54,8 +54,10 @@ BASE_DECAY_AT_END = 0.01
 INVERSE_TOL = 1e-10
 #: Standard deviation (standardised units) of the background identity component.
 BACKGROUND_STD = 3.0
-#: Newton stops when its step (standardised units) is shorter than this.
-STEP_TOL = 1e-9
+#: Newton stops when its step (standardised units) is shorter than this. With a prior the
+#: optimum has a residual and Gauss-Newton converges only linearly; the residual carries
+#: whatever a is off by, so the reproduction still starts exactly at the point.
+STEP_TOL = 1e-7
 #: Points closer than this (rad) to the antipode of the goal are rejected on spheres.
 ANTIPODE_MARGIN = 1e-6
 
@@ -250,8 +252,11 @@ class SDSRM:
         means_init = GaussianMixture(self.n_components, seed=self.seed).initial_means(data, pinned)
         for reg in (self.reg,) if np.isscalar(self.reg) else self.reg:
             reg_matrix = self.identity_reg * np.block([[eye, eye], [eye, eye]]) + reg * np.eye(2 * d)
-            gmm = GaussianMixture(self.n_components, reg=reg_matrix, max_iter=self.max_iter, tol=self.tol, seed=self.seed)
+            # Later candidates start from the first one's means and need fewer EM iterations.
+            n_iter = self.max_iter if best is None else max(1, self.max_iter // 3)
+            gmm = GaussianMixture(self.n_components, reg=reg_matrix, max_iter=n_iter, tol=self.tol, seed=self.seed)
             gmm.fit(data, pinned=pinned, means_init=means_init)
+            means_init = gmm.means_
             self.reg_ = float(reg)
             self._set_mixture(*self._with_background(gmm.weights_, gmm.means_, gmm.covariances_))
             if np.isscalar(self.reg):
