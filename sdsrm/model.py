@@ -253,8 +253,8 @@ class SDSRM:
         for reg in (self.reg,) if np.isscalar(self.reg) else self.reg:
             reg_matrix = self.identity_reg * np.block([[eye, eye], [eye, eye]]) + reg * np.eye(2 * d)
             # Later candidates start from the first one's means and need fewer EM iterations.
-            n_iter = self.max_iter if best is None else max(1, self.max_iter // 3)
-            gmm = GaussianMixture(self.n_components, reg=reg_matrix, max_iter=n_iter, tol=self.tol, seed=self.seed)
+            em_iters = self.max_iter if best is None else max(1, self.max_iter // 3)
+            gmm = GaussianMixture(self.n_components, reg=reg_matrix, max_iter=em_iters, tol=self.tol, seed=self.seed)
             gmm.fit(data, pinned=pinned, means_init=means_init)
             means_init = gmm.means_
             self.reg_ = float(reg)
@@ -269,12 +269,10 @@ class SDSRM:
             self.reg_scores_[float(reg)] = float(np.sqrt(err))
             if best is None or err < best[0]:
                 best = (err, float(reg), (self.weights_, self.means_, self.covariances_), gmm.n_iter_)
+        self.n_iter_ = gmm.n_iter_
         if best is not None:
-            _, self.reg_, mixture, n_iter = best
+            _, self.reg_, mixture, self.n_iter_ = best
             self._set_mixture(*mixture)
-        else:
-            n_iter = gmm.n_iter_
-        self.n_iter_ = n_iter
         self.train_time_ = time.perf_counter() - start
         return self
 

@@ -130,7 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="write the summary as JSON")
     p.add_argument("--markdown", metavar="FILE", help="write the table as a Markdown section (e.g. docs/results.md)")
     p.add_argument(
-        "--tt-repeat", type=int, default=1, help="fits per motion for the training time, fastest reported (default 1)"
+        "--tt-repeat", type=int, default=1, help="fits per motion for the training time, median reported (default 1)"
     )
     p.add_argument("--long-factor", type=int, default=5, help="convergence rollout length in demo lengths (default 5)")
     p.add_argument(

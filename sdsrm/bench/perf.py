@@ -60,6 +60,8 @@ def measure(repeat: int = 21, n_components: int = 10) -> dict[str, float]:
     a = model.to_chart(x)
     out["velocity"] = median_time(lambda: model.velocity(x), repeat * 20)
     out["psi_with_jacobian"] = median_time(lambda: model.psi_with_jacobian(a), repeat * 20)
+    many = np.concatenate(demos_101)[::2]  # 202 points along the demonstrations
+    out["velocity_batched_per_point"] = median_time(lambda: model.velocity(many), max(3, repeat // 3)) / len(many)
     out["rollout_1000"] = median_time(lambda: model.rollout(demos_101[1][0], 1000), repeat)
     rng = np.random.default_rng(0)
     c = rng.normal(size=(100, 3))
@@ -90,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
         ("fit, 4 demos x 101 samples, K=%d" % args.components, ms["fit_101"], f"<= {TARGETS_MS['fit_101']:g} ms", f"paper {PAPER_FIT_S * 1e3:.0f} ms: {PAPER_FIT_S * 1e3 / ms['fit_101']:.0f}x faster"),
         ("fit, 4 demos x 1000 samples", ms["fit_1000"], f"<= {TARGETS_MS['fit_1000']:g} ms", ""),
         ("velocity(x), one point", ms["velocity"] * 1e3, f"<= {TARGETS_MS['velocity'] * 1e3:g} us", f"{res['velocity'] / res['psi_with_jacobian']:.1f}x one psi+Jacobian"),
+        ("velocity(x), 202 points batched, per point", ms["velocity_batched_per_point"] * 1e3, "", ""),
         ("rollout, 1000 steps", ms["rollout_1000"], f"<= {TARGETS_MS['rollout_1000']:g} ms", ""),
         ("rollout, 100 starts x 1000 steps (vectorised)", ms["rollout_100x1000_vectorised"], "", f"{res['rollout_100x1000_looped'] / res['rollout_100x1000_vectorised']:.1f}x faster than a loop"),
         ("online step (start + 1 step)", ms["step_online"] * 1e3, "", ""),

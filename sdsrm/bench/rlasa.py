@@ -18,6 +18,7 @@ Protocol (that of the authors' released scripts):
 from __future__ import annotations
 
 import math
+import statistics
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -76,7 +77,7 @@ class MotionResult:
     final_dist_long: list[float]
     final_dist_at_L: list[float]
     repro: list[Array] = field(default_factory=list, repr=False)
-    #: CPU time of the (fastest) fit, s: less sensitive than ``tt`` to other load on the machine.
+    #: CPU time of the fit (median of the repeats), s: less sensitive than ``tt`` to other load on the machine.
     tt_cpu: float = math.nan
 
     def converged(self, frac: float, long: bool = True) -> list[bool]:
@@ -107,7 +108,7 @@ def evaluate(
     fit : bool
         Whether to fit (and time) the method first.
     tt_repeat : int
-        Fit this many times and report the fastest (less sensitive to other load on the machine);
+        Fit this many times and report the median (less sensitive to other load on the machine);
         the evaluation uses the last fit (the fits are deterministic).
 
     Returns
@@ -115,13 +116,15 @@ def evaluate(
     MotionResult
     """
     m, goal = data.manifold, data.goal
-    tt = tt_cpu = math.inf if fit else math.nan
+    tt = tt_cpu = math.nan
     if fit:
+        walls, cpus = [], []
         for _ in range(max(1, int(tt_repeat))):
             t0, c0 = time.perf_counter(), time.process_time()
             method.fit(data.demos, data.dt)
-            tt = min(tt, time.perf_counter() - t0)
-            tt_cpu = min(tt_cpu, time.process_time() - c0)
+            walls.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
+        tt, tt_cpu = statistics.median(walls), statistics.median(cpus)
     n = data.n_samples
     n_long = max(n, int(long_factor) * n)
     res = MotionResult([], tt, [], [], [], tt_cpu=tt_cpu)
@@ -224,7 +227,7 @@ def run_rlasa(
     long_factor : int
         Length of the convergence rollout, in demo lengths.
     tt_repeat : int
-        Fits per motion for the training time (the fastest is reported).
+        Fits per motion for the training time (the median is reported).
     progress : bool
         Draw a progress bar on stderr.
     method_kwargs : dict, optional
@@ -305,7 +308,7 @@ def _fmt(x: float, nd: int = 3) -> str:
 
 def _tt_note(tt_repeat: int) -> str:
     if tt_repeat > 1:
-        return f"TT: fastest of {tt_repeat} fits per motion (wall time of pre-processing + fit)"
+        return f"TT: median of {tt_repeat} fits per motion (wall time of pre-processing + fit)"
     return "TT: wall time of pre-processing + fit per motion"
 
 
