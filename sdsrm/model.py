@@ -426,28 +426,39 @@ class SDSRM:
         """
         self._check_fitted()
         b = np.asarray(b, dtype=float)
-        shape = b.shape
         flat = b.reshape(-1, self.manifold.dim) / self.scale_
+        pri = None if prior is None else np.asarray(prior, dtype=float).reshape(-1, self.manifold.dim) / self.scale_
+        a, res, _ = self._inverse_std(flat, pri, max_iter, prior_weight)
+        return (a * self.scale_).reshape(b.shape), (-res * self.scale_).reshape(b.shape)
+
+    def _inverse_std(
+        self, flat: Array, prior: Array | None, max_iter: int = 50, prior_weight: float | None = None
+    ) -> tuple[Array, Array, Array]:
+        """:meth:`psi_inverse` in standardised units, batched ``(B, d)``: ``a``, ``G(a) - target``
+        (minus the residual) and the Jacobian at ``a``."""
+        target = flat + self._forward_offset
         if self.inverse == "gmr":
             a = self._backward.predict(flat) - self._backward_offset
-        else:
-            target = flat + self._forward_offset
-            pri = flat if prior is None else np.asarray(prior, dtype=float).reshape(-1, self.manifold.dim) / self.scale_
-            mu = self.inverse_prior if prior_weight is None else float(prior_weight)
-            a, cost = self._newton(target, pri.copy(), pri, max_iter, mu)
-            # With a prior the objective is dominated near it; without, psi may have several
-            # branches, so the swapped-GMR guess gets a second chance where no exact root was found.
-            todo = np.flatnonzero(cost > INVERSE_TOL**2) if mu == 0.0 else np.zeros(0, int)
-            if todo.size:
-                guess_gmr = self._backward.predict(flat[todo]) - self._backward_offset
-                a2, cost2 = self._newton(target[todo], guess_gmr, pri[todo], max_iter, mu)
-                better = cost2 < cost[todo]
-                a[todo[better]] = a2[better]
-        a_chart = (a * self.scale_).reshape(shape)
-        return a_chart, b - self.psi(a_chart)
+            y, jac = self._forward.predict_with_jacobian(a)
+            return a, y - target, jac
+        pri = flat if prior is None else prior
+        mu = self.inverse_prior if prior_weight is None else float(prior_weight)
+        a, res, jac = self._newton(target, pri.copy(), pri, max_iter, mu)
+        # With a prior the objective is dominated near it; without, psi may have several
+        # branches, so the swapped-GMR guess gets a second chance where no exact root was found.
+        todo = np.flatnonzero(np.einsum("bi,bi->b", res, res) > INVERSE_TOL**2) if mu == 0.0 else np.zeros(0, int)
+        if todo.size:
+            guess_gmr = self._backward.predict(flat[todo]) - self._backward_offset
+            a2, res2, jac2 = self._newton(target[todo], guess_gmr, pri[todo], max_iter, mu)
+            better = np.einsum("bi,bi->b", res2, res2) < np.einsum("bi,bi->b", res[todo], res[todo])
+            idx = todo[better]
+            a[idx], res[idx], jac[idx] = a2[better], res2[better], jac2[better]
+        return a, res, jac
 
-    def _newton(self, target: Array, a0: Array, prior: Array, max_iter: int, mu: float) -> tuple[Array, Array]:
-        """Damped Gauss-Newton on ``|G(a) - target|^2 + mu |a - prior|^2``, batched ``(B, d)``."""
+    def _newton(self, target: Array, a0: Array, prior: Array, max_iter: int, mu: float) -> tuple[Array, Array, Array]:
+        """Damped Gauss-Newton on ``|G(a) - target|^2 + mu |a - prior|^2``, batched ``(B, d)``.
+
+        Returns ``a``, ``G(a) - target`` and ``J_G(a)``."""
         fwd = self._forward
         a = a0.copy()
         y, jac = fwd.predict_with_jacobian(a)
@@ -481,7 +492,7 @@ class SDSRM:
             lam[idx] = np.maximum(lam[idx] * 0.1, lam_floor[idx])
             lam[active[~ok]] = lam[active[~ok]] * 10.0 + 1e-6
             lam[active[stalled]] = np.inf  # converged to a minimum with a non-zero residual
-        return a, np.einsum("bi,bi->b", res, res)
+        return a, res, jac
 
     # --------------------------------------------------------------------- reproduction
     def velocity(self, x: ArrayLike) -> Array:
@@ -503,9 +514,10 @@ class SDSRM:
         """
         self._check_fitted()
         c = self._to_chart_checked(np.asarray(x, dtype=float), what="point")
-        a, r = self.psi_inverse(c, prior_weight=0.0)
-        _, jac = self.psi_with_jacobian(a)
-        return -self.gain_ * (np.einsum("...ij,...j->...i", jac, a) + r)
+        a, res, jac = self._inverse_std(c.reshape(-1, self.manifold.dim) / self.scale_, None, prior_weight=0.0)
+        # J a + r in chart units, with r = -scale * res
+        v = -self.gain_ * self.scale_ * (np.einsum("bij,bj->bi", jac, a) - res)
+        return v.reshape(c.shape)
 
     def step(self, x: ArrayLike, dt: float | None = None) -> Array:
         """One step of the closed-loop DS from ``x`` (eqs. 11-13), stateless; shape as ``x``.
