@@ -706,12 +706,13 @@ class Reproduction:
         self.reanchor_tol = 1e-9 * model.scale_ if reanchor_tol is None else float(reanchor_tol)
         c0 = model._to_chart_checked(m.projection(x0), what="start").reshape(-1, m.dim)
         if mode == "closed_loop":
-            self.a, self.r = model.psi_inverse(c0)
+            a_std, res, jac = model._inverse_std(c0 / model.scale_, None)
+            self.a, self.r = a_std * model.scale_, -res * model.scale_
         else:
             self.a, self.r = c0.copy(), np.zeros_like(c0)
+            _, jac = model.psi_with_jacobian(self.a)
         self.c = c0
         self.point = x0.copy()
-        _, jac = model.psi_with_jacobian(self.a)
         self.velocity = self._velocity(jac)
 
     def _velocity(self, jac: Array) -> Array:

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike
 
 from .manifolds import SPD, Euclidean, UnitQuaternion, quat_conjugate, quat_log, quat_multiply
 from .manifolds.base import Array
-from .model import SDSRM, Reproduction
+from .model import SDSRM, NotFittedError, Reproduction
 from .preprocess import DemoError, make_quaternions_continuous, resample, validate_demos
 from .stiffness import stiffness_from_demos
 
@@ -188,7 +188,7 @@ class PoseSkill:
 
     def _check_fitted(self) -> None:
         if not hasattr(self, "position_model"):
-            raise ValueError("this PoseSkill is not fitted yet; call fit(positions, orientations, dt) first")
+            raise NotFittedError("this PoseSkill is not fitted yet; call fit(positions, orientations, dt) first")
 
     # ----------------------------------------------------------------------------- goals
     @property
