@@ -49,7 +49,7 @@ def browser():
 
 
 def test_load_train_play(app, browser, tmp_path):
-    page = browser.new_page(viewport={"width": 1280, "height": 800})
+    page = browser.new_page(viewport={"width": 960, "height": 640})  # software WebGL: keep it small
     errors: list[str] = []
     page.on("pageerror", lambda e: errors.append(str(e)))
     page.goto(app.url)
