@@ -6,6 +6,12 @@
 Jacobian (the correct chain rule; the released MATLAB code transposes the outer product):
 ``J(x) = sum_k [ h_k A_k + yhat_k (grad h_k)^T ]``,
 ``grad h_k = h_k [ sum_i h_i P_i (x - mu^x_i) - P_k (x - mu^x_k) ]``, ``P_k = (Sigma^xx_k)^-1``.
+
+``gate_floor = s > 0`` floors the eigenvalues of ``Sigma^xx_k`` at ``s`` in the gates ``h_k``
+only, except along each component's main axis (the gains ``A_k`` keep ``Sigma^xx_k``; the
+Jacobian formula holds with the gates' ``P_k``). Components fitted to demonstrations are thin
+across them; without the floor, a point beside the data is claimed by whichever component is
+thinnest there, and the map jumps between them.
 """
 
 from __future__ import annotations
@@ -31,9 +37,11 @@ class GMR:
         The input and output dimensions (indices into ``D``).
     """
 
-    def __init__(self, gmm: GaussianMixture, in_dims: Sequence[int], out_dims: Sequence[int]) -> None:
+    def __init__(
+        self, gmm: GaussianMixture, in_dims: Sequence[int], out_dims: Sequence[int], gate_floor: float = 0.0
+    ) -> None:
         gmm._check_fitted()
-        self._setup(gmm.weights_, gmm.means_, gmm.covariances_, in_dims, out_dims)
+        self._setup(gmm.weights_, gmm.means_, gmm.covariances_, in_dims, out_dims, gate_floor)
 
     @classmethod
     def from_parameters(
@@ -43,10 +51,11 @@ class GMR:
         covariances: ArrayLike,
         in_dims: Sequence[int],
         out_dims: Sequence[int],
+        gate_floor: float = 0.0,
     ) -> GMR:
         """Build a regressor from mixture parameters (``(K,)``, ``(K, D)``, ``(K, D, D)``)."""
         self = cls.__new__(cls)
-        self._setup(weights, means, covariances, in_dims, out_dims)
+        self._setup(weights, means, covariances, in_dims, out_dims, gate_floor)
         return self
 
     def _setup(
@@ -56,6 +65,7 @@ class GMR:
         covariances: ArrayLike,
         in_dims: Sequence[int],
         out_dims: Sequence[int],
+        gate_floor: float = 0.0,
     ) -> None:
         w = np.asarray(weights, dtype=float)
         mu = np.asarray(means, dtype=float)
@@ -64,10 +74,17 @@ class GMR:
         o = np.asarray(out_dims, dtype=int)
         sxx = cov[:, i[:, None], i[None, :]]
         syx = cov[:, o[:, None], i[None, :]]
-        chol = np.linalg.cholesky(sxx)
-        self.precisions = np.linalg.inv(sxx)  # P_k, (K, d_in, d_in)
+        p_reg = np.linalg.inv(sxx)
+        self.gains = syx @ (0.5 * (p_reg + np.swapaxes(p_reg, 1, 2)))  # A_k, (K, d_out, d_in)
+        gate = sxx
+        if gate_floor > 0.0:
+            # Widen the gates across each component's main axis only (see the module docstring).
+            lam, vec = np.linalg.eigh(sxx)
+            lam[:, :-1] = np.maximum(lam[:, :-1], gate_floor)
+            gate = (vec * lam[:, None, :]) @ np.swapaxes(vec, 1, 2)
+        chol = np.linalg.cholesky(gate)
+        self.precisions = np.linalg.inv(gate)  # P_k of the gates, (K, d_in, d_in)
         self.precisions = 0.5 * (self.precisions + np.swapaxes(self.precisions, 1, 2))
-        self.gains = syx @ self.precisions  # A_k, (K, d_out, d_in)
         self.mu_in = mu[:, i]
         self.mu_out = mu[:, o]
         self.offsets = self.mu_out - np.einsum("kij,kj->ki", self.gains, self.mu_in)  # c_k

@@ -128,6 +128,9 @@ class SDSRM:
         Prior of one broad Gaussian (std 3 data scales, at the origin) whose regression is the
         identity: far from every demonstration, where a GMR would extrapolate one local
         linear map without bound, ``psi`` tends to the identity, which is invertible.
+    gate_floor : float
+        Floor (standardised units) of the GMR gates' variances across each component's main
+        axis (:class:`sdsrm.gmr.GMR`): smoother between and beside demonstrations.
     inverse_prior : float
         Weight ``mu`` of the prior in the Newton inverse (see :meth:`psi_inverse`); 0 is the
         exact inverse.
@@ -160,6 +163,7 @@ class SDSRM:
         inverse_prior: float = 10.0,
         identity_reg: float = 1e-6,
         background_weight: float = 1e-4,
+        gate_floor: float = 0.0,
     ) -> None:
         if not isinstance(manifold, Manifold):
             raise TypeError(f"manifold must be an sdsrm.manifolds.Manifold, got {type(manifold).__name__}")
@@ -187,6 +191,7 @@ class SDSRM:
         self.inverse_prior = float(inverse_prior)
         self.identity_reg = float(identity_reg)
         self.background_weight = float(background_weight)
+        self.gate_floor = float(gate_floor)
 
     # ------------------------------------------------------------------------ fitting
     def fit(self, demos: Sequence[ArrayLike], dt: float, goal: ArrayLike | None = None) -> SDSRM:
@@ -301,7 +306,7 @@ class SDSRM:
     def _set_mixture(self, weights: Array, means: Array, covariances: Array) -> None:
         d = self.manifold.dim
         self.weights_, self.means_, self.covariances_ = weights, means, covariances
-        self._forward = GMR.from_parameters(weights, means, covariances, range(d), range(d, 2 * d))
+        self._forward = GMR.from_parameters(weights, means, covariances, range(d), range(d, 2 * d), self.gate_floor)
         self._backward = GMR.from_parameters(weights, means, covariances, range(d, 2 * d), range(d))
         zero = np.zeros(d)
         self._forward_offset = self._forward.predict(zero)
@@ -602,6 +607,7 @@ class SDSRM:
             "inverse_prior": self.inverse_prior,
             "identity_reg": self.identity_reg,
             "background_weight": self.background_weight,
+            "gate_floor": self.gate_floor,
             "gain_": self.gain_,
             "dt_": self.dt_,
             "scale_": self.scale_,
@@ -646,6 +652,7 @@ class SDSRM:
             inverse_prior=config["inverse_prior"],
             identity_reg=config["identity_reg"],
             background_weight=config["background_weight"],
+            gate_floor=config["gate_floor"],
         )
         model.gain_ = float(config["gain_"])
         model.dt_ = float(config["dt_"])

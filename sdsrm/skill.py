@@ -32,6 +32,12 @@ from .stiffness import stiffness_from_demos
 #: A measured pose further than this from the desired one re-anchors the skill (a push).
 REANCHOR_DISTANCE_M = 0.02
 REANCHOR_ANGLE_RAD = 0.05
+#: SDSRM options of the position and orientation systems. A robot's goal is moved, so starts
+#: beside the demonstrations matter more than on a benchmark: floored gates and no background
+#: component keep the path smooth there (on the simulated stacking demos, the largest step of
+#: the desired path with the moved rack fell from ~56 mm to ~6 mm at the same demo error;
+#: on LASA they cost accuracy, 0.023 -> 0.028, so they are not SDSRM's defaults).
+MOTION_OPTIONS: dict[str, float] = {"gate_floor": 0.003, "background_weight": 0.0}
 
 
 @dataclass(frozen=True)
@@ -77,6 +83,9 @@ class PoseSkill:
         Base gain of all four systems (default: SDSRM's, from the demonstrations' duration).
     seed : int
         Seed of the GMM initialisations.
+    motion_options : dict, optional
+        Extra :class:`sdsrm.SDSRM` options of the position and orientation systems; default
+        :data:`MOTION_OPTIONS`.
     """
 
     def __init__(
@@ -89,6 +98,7 @@ class PoseSkill:
         k_o_min: float = 10.0,
         gain: float | None = None,
         seed: int = 0,
+        motion_options: dict[str, float] | None = None,
     ) -> None:
         for name, value in (("k_p_goal", k_p_goal), ("k_o_goal", k_o_goal)):
             if not (np.isfinite(value) and value > 0):
@@ -100,6 +110,7 @@ class PoseSkill:
         self.k_o_min = float(k_o_min)
         self.gain = gain
         self.seed = int(seed)
+        self.motion_options = dict(MOTION_OPTIONS if motion_options is None else motion_options)
 
     # ----------------------------------------------------------------------------- fit
     def fit(self, positions: list[ArrayLike], orientations: list[ArrayLike], dt: float) -> PoseSkill:
@@ -129,7 +140,7 @@ class PoseSkill:
                 raise DemoError(f"demo {i} has {len(p)} positions but {len(q)} orientations")
         ori = [make_quaternions_continuous(q) for q in ori]
         ori = [q if np.dot(q[-1], ori[0][-1]) >= 0 else -q for q in ori]
-        kw = dict(gain=self.gain, seed=self.seed)
+        kw = dict(gain=self.gain, seed=self.seed, **self.motion_options)
         times = {}
         t = time.perf_counter()
         self.position_model = SDSRM(Euclidean(3), self.n_components, **kw).fit(pos, dt)
@@ -250,6 +261,7 @@ class PoseSkill:
             "k_o_min": self.k_o_min,
             "gain": self.gain,
             "seed": self.seed,
+            "motion_options": self.motion_options,
             "dt_": self.dt_,
             "fit_report": self.fit_report,
         }
@@ -278,6 +290,7 @@ class PoseSkill:
             k_o_min=meta["k_o_min"],
             gain=meta["gain"],
             seed=meta["seed"],
+            motion_options=meta["motion_options"],
         )
         for part in cls._PARTS:
             setattr(skill, part, SDSRM.from_arrays(files, source=str(path), prefix=part + "/"))

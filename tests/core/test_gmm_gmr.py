@@ -36,13 +36,14 @@ def test_em_rejects_bad_input() -> None:
         GaussianMixture(1).fit(np.array([[0.0, np.nan], [1.0, 1.0]]))
 
 
+@pytest.mark.parametrize("gate_floor", [0.0, 0.05])
 @pytest.mark.parametrize("d_in", [1, 2, 3])
-def test_gmr_jacobian_matches_finite_differences(d_in: int) -> None:
+def test_gmr_jacobian_matches_finite_differences(d_in: int, gate_floor: float) -> None:
     x = _data(400, seed=d_in)
     gmm = GaussianMixture(7, seed=1).fit(x)
     dims_in = list(range(d_in))
     dims_out = list(range(d_in, 4))
-    reg = GMR(gmm, dims_in, dims_out)
+    reg = GMR(gmm, dims_in, dims_out, gate_floor=gate_floor)
     rng = np.random.default_rng(5)
     pts = rng.uniform(-2.5, 2.5, size=(20, d_in))
     y, jac = reg.predict_with_jacobian(pts)

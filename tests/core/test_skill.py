@@ -58,7 +58,8 @@ def test_pose_skill_reproduces_converges_and_switches_goals(tmp_path: Path) -> N
     ps, qs = pose_demos()
     skill = PoseSkill(n_components=10).fit(ps, qs, dt=0.02)
     rep = skill.fit_report
-    assert rep["rmse_position_m"] < 0.02 and rep["rmse_orientation_rad"] < 0.05
+    # (~13 mm without MOTION_OPTIONS, which trade a little accuracy for smooth goal switching)
+    assert rep["rmse_position_m"] < 0.025 and rep["rmse_orientation_rad"] < 0.05
     assert rep["train_time_s"] > 0
     poses = skill.rollout(ps[0][0], qs[0][0], 1500)
     assert np.allclose(poses[0].p, ps[0][0]) and np.allclose(poses[0].q, qs[0][0])
@@ -81,7 +82,11 @@ def test_pose_skill_reproduces_converges_and_switches_goals(tmp_path: Path) -> N
     skill.goal_position = [0.385, 0.143, 0.172]
     q_new = np.array([-0.58, 0.37, 0.63, 0.35])
     skill.goal_orientation = q_new / np.linalg.norm(q_new)
-    end = skill.rollout(ps[2][0], qs[2][0], 1500)[-1]
+    switched = skill.rollout(ps[2][0], qs[2][0], 1500)
+    end = switched[-1]
+    # smooth beside the demonstrations: no jump in the desired path (118 mm without MOTION_OPTIONS)
+    steps = np.linalg.norm(np.diff([d.p for d in switched], axis=0), axis=1)
+    assert steps.max() < 0.02
     assert np.linalg.norm(end.p - [0.385, 0.143, 0.172]) < 1e-4
     assert UnitQuaternion().dist(end.q, q_new / np.linalg.norm(q_new)) < 1e-4
 
