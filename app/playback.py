@@ -29,6 +29,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from app.quat import quat_conjugate, quat_distance, quat_exp, quat_log, quat_multiply, quat_slerp
+from sdsrm.skill import DesiredPose
 
 
 class SimLike(Protocol):
@@ -76,18 +77,6 @@ class Trace:
             "K_p": np.array(self.K_p[:n]).reshape(-1, 3, 3),
             "K_o": np.array(self.K_o[:n]).reshape(-1, 3, 3),
         }
-
-
-@dataclass
-class _Desired:
-    """A desired pose record like ``sdsrm.skill.DesiredPose`` (used in the approach phase)."""
-
-    p: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    w: np.ndarray
-    K_p: np.ndarray
-    K_o: np.ndarray
 
 
 def _min_jerk_rate(s: float) -> float:
@@ -252,7 +241,7 @@ class Playback:
         rel = quat_multiply(self._approach_q_target(), quat_conjugate(q0))
         w_d = 2.0 * da * quat_log(rel)
         kp, ko = self._approach_K
-        self.desired = _Desired(p_d, q_d, v_d, w_d, kp * np.eye(3), ko * np.eye(3))
+        self.desired = DesiredPose(p_d, q_d, v_d, w_d, kp * np.eye(3), ko * np.eye(3))
         self._t_desired = t
         self.sim.set_target(p_d, q_d, v_d, w_d, kp * np.eye(3), ko * np.eye(3))
         if s >= 1.0:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.quat import quat_distance, quat_slerp
+from sdsrm.skill import DesiredPose
 
 GOAL_P = np.array([0.474, 0.185, 0.155])
 GOAL_Q = np.array([-0.520, 0.542, 0.442, 0.491]) / np.linalg.norm([-0.520, 0.542, 0.442, 0.491])
@@ -71,16 +72,6 @@ class FakeSim:
         self.time = 0.0
 
 
-@dataclass
-class FakeDesired:
-    p: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    w: np.ndarray
-    K_p: np.ndarray
-    K_o: np.ndarray
-
-
 class FakeRep:
     def __init__(self, skill: "FakeSkill", p0, q0) -> None:
         self.skill = skill
@@ -94,7 +85,7 @@ class FakeRep:
         self.q = quat_slerp(self.q, gq, min(1.0, self.skill.gain * dt))
         d = np.linalg.norm(g - self.p)
         k = self.skill.k_p_goal / (1.0 + 10 * d)
-        return FakeDesired(self.p.copy(), self.q.copy(), v, np.zeros(3), k * np.eye(3), 150.0 * np.eye(3))
+        return DesiredPose(self.p.copy(), self.q.copy(), v, np.zeros(3), k * np.eye(3), 150.0 * np.eye(3))
 
 
 class FakeSkill:
@@ -185,5 +176,5 @@ class _SdsrmRep:
         d = np.linalg.norm(p - s.goal_position) / max(s._spread, 1e-3)
         k = s.k_p_goal * (0.4 + 0.6 * np.exp(-3 * d))
         K_p = np.diag([k, k * (0.7 + 0.3 * np.exp(-3 * d)), k])
-        return FakeDesired(p, q, np.asarray(self.rp.velocity, float).reshape(3),
+        return DesiredPose(p, q, np.asarray(self.rp.velocity, float).reshape(3),
                            2.0 * np.asarray(self.rq.velocity, float).reshape(3), K_p, s.k_o_goal * np.eye(3))
