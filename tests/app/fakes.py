@@ -8,7 +8,6 @@ a linear dynamical system that converges to the goal. Both are only for tests of
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
