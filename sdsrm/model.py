@@ -292,6 +292,28 @@ class SDSRM:
         self.train_time_ = time.perf_counter() - start
         return self
 
+    @classmethod
+    def base_only(cls, manifold: Manifold, goal: ArrayLike, dt: float, gain: float) -> SDSRM:
+        """A model of the base DS alone (``psi`` = identity, eq. 8) converging to ``goal``.
+
+        For a system whose demonstrations only hold the goal (e.g. an orientation that the
+        teacher never turned), where :meth:`fit` has nothing to learn and raises.
+        """
+        if not (np.isfinite(gain) and gain > 0):
+            raise ValueError(f"gain must be a positive number, got {gain}")
+        model = cls(manifold, 1, gain=float(gain), reg=0.0, background_weight=0.0)
+        g = validate_demos(manifold, [np.stack([goal, goal])])[0][0]
+        model.goal_, model._goal = g, g.copy()
+        model._update_chart()
+        model.gain_, model.dt_, model.scale_, model.reg_ = float(gain), float(dt), 1.0, 0.0
+        d = manifold.dim
+        eye = np.eye(d)
+        # One Gaussian whose regression is exactly the identity.
+        cov = np.block([[eye, eye], [eye, (1.0 + 1e-9) * eye]])
+        model._set_mixture(np.ones(1), np.zeros((1, 2 * d)), cov[None])
+        model.n_iter_, model.train_time_, model.reg_scores_ = 0, 0.0, {}
+        return model
+
     def _with_background(self, weights: Array, means: Array, covariances: Array) -> tuple[Array, Array, Array]:
         """Append a broad identity component (see ``background_weight``)."""
         if self.background_weight <= 0.0:

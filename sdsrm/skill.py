@@ -32,6 +32,9 @@ from .stiffness import stiffness_from_demos
 #: A measured pose further than this from the desired one re-anchors the skill (a push).
 REANCHOR_DISTANCE_M = 0.02
 REANCHOR_ANGLE_RAD = 0.05
+#: Demonstrations that never leave their end by more than this hold that system still.
+STILL_DISTANCE_M = 1e-4
+STILL_ANGLE_RAD = 1e-3
 #: SDSRM options of the position and orientation systems. A robot's goal is moved, so starts
 #: beside the demonstrations matter more than on a benchmark: floored gates and no background
 #: component keep the path smooth there (on the simulated stacking demos, the largest step of
@@ -141,13 +144,25 @@ class PoseSkill:
         ori = [make_quaternions_continuous(q) for q in ori]
         ori = [q if np.dot(q[-1], ori[0][-1]) >= 0 else -q for q in ori]
         kw = dict(gain=self.gain, seed=self.seed, **self.motion_options)
+        # A system the teacher never moved (say, the orientation) only holds its goal.
+        moves_p = max(float(np.max(np.linalg.norm(p - p[-1], axis=1))) for p in pos) > STILL_DISTANCE_M
+        moves_q = max(float(np.max(UnitQuaternion().dist(q, q[-1][None]))) for q in ori) > STILL_ANGLE_RAD / 2
+        if not (moves_p or moves_q):
+            raise DemoError("the demonstrations do not move: neither the position nor the orientation changes")
         times = {}
         t = time.perf_counter()
-        self.position_model = SDSRM(Euclidean(3), self.n_components, **kw).fit(pos, dt)
+        if moves_p:
+            self.position_model = SDSRM(Euclidean(3), self.n_components, **kw).fit(pos, dt)
         times["position_s"] = time.perf_counter() - t
         t = time.perf_counter()
-        self.orientation_model = SDSRM(UnitQuaternion(), self.n_components, **kw).fit(ori, dt)
+        if moves_q:
+            self.orientation_model = SDSRM(UnitQuaternion(), self.n_components, **kw).fit(ori, dt)
         times["orientation_s"] = time.perf_counter() - t
+        gain = (self.position_model if moves_p else self.orientation_model).gain_
+        if not moves_p:
+            self.position_model = SDSRM.base_only(Euclidean(3), np.mean([p[-1] for p in pos], axis=0), dt, gain)
+        if not moves_q:
+            self.orientation_model = SDSRM.base_only(UnitQuaternion(), UnitQuaternion().mean(np.stack([q[-1] for q in ori])), dt, gain)
 
         # Stiffness profiles from the time-aligned demonstrations (eqs. 22-24).
         t = time.perf_counter()

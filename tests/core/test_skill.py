@@ -129,3 +129,31 @@ def test_pose_skill_bad_input() -> None:
     with pytest.raises(ValueError, match="not an sdsrm pose-skill file"):
         np.savez("/tmp/not_a_skill.npz", x=np.zeros(1))
         PoseSkill.load("/tmp/not_a_skill.npz")
+
+
+def test_a_system_that_never_moves_holds_its_goal() -> None:
+    ps, _ = pose_demos()
+    still_q = [np.tile(GOAL_Q, (len(p), 1)) for p in ps]  # the teacher only moved the position
+    skill = PoseSkill(n_components=6).fit(ps, still_q, 0.02)
+    m = UnitQuaternion()
+    q0 = m.exp_coords(GOAL_Q, np.array([0.2, -0.1, 0.0]))
+    end = skill.rollout(ps[0][0], q0, 1500)[-1]
+    assert np.linalg.norm(end.p - GOAL_P) < 1e-4 and m.dist(end.q, GOAL_Q) < 1e-6
+    assert skill.fit_report["rmse_orientation_rad"] < 1e-9
+    still_p = [np.tile(p[-1], (len(p), 1)) for p in ps]
+    with pytest.raises(DemoError, match="neither the position nor the orientation changes"):
+        PoseSkill().fit(still_p, still_q, 0.02)
+
+
+def test_base_only_model_is_the_base_ds() -> None:
+    from sdsrm import SDSRM
+
+    m = SPD(2)
+    goal = np.diag([2.0, 1.0])
+    model = SDSRM.base_only(m, goal, dt=0.01, gain=2.0)
+    x0 = np.diag([1.0, 3.0])
+    path = model.rollout(x0, 101)
+    # psi = identity: the goal-chart coordinates decay exactly as exp(-k t)
+    c = model.to_chart(path)
+    assert np.allclose(c, c[0] * np.exp(-2.0 * 0.01 * np.arange(101))[:, None], atol=1e-12)
+    assert np.all(np.linalg.eigvalsh(path) > 0)
