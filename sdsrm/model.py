@@ -40,9 +40,9 @@ from numpy.typing import ArrayLike
 
 from .gmm import GaussianMixture
 from .gmr import GMR
-from .manifolds import SPD, Euclidean, Manifold, Sphere, UnitQuaternion
+from .manifolds import SPD, Euclidean, Manifold, Product, Sphere, UnitQuaternion
 from .manifolds.base import Array
-from .preprocess import DemoError, align_to_goal, make_quaternions_continuous, validate_demos
+from .preprocess import DemoError, align_to_goal, make_continuous, validate_demos
 
 TangentSpace = Literal["goal", "fixed"]
 Inverse = Literal["newton", "gmr"]
@@ -62,6 +62,26 @@ STEP_TOL = 1e-7
 ANTIPODE_MARGIN = 1e-6
 
 
+def _sphere_factors(m: Manifold, ref: Array, x: Array) -> list[tuple[Sphere, Array, Array]]:
+    """``(factor, ref part, x part)`` for each sphere factor of ``m``."""
+    if isinstance(m, Sphere):
+        return [(m, ref, x)]
+    if isinstance(m, Product):
+        return [(f, r, p) for f, r, p in zip(m.factors, m._split(ref), m._split(x)) if isinstance(f, Sphere)]
+    return []
+
+
+def _same_hemisphere(m: Manifold, demo: Array, ref: Array) -> Array:
+    """``q`` and ``-q`` are one rotation: put a demo's quaternions (also those of a product's
+    quaternion factors) in the hemisphere of ``ref``, the first demo's end."""
+    if isinstance(m, UnitQuaternion):
+        return demo if np.dot(demo[-1], ref) >= 0 else -demo
+    if isinstance(m, Product):
+        parts = [_same_hemisphere(f, d, r) for f, d, r in zip(m.factors, m._split(demo), m._split(ref))]
+        return m._join(parts)
+    return demo
+
+
 class NotFittedError(ValueError):
     """A method that needs a fitted model was called before :meth:`SDSRM.fit`."""
 
@@ -70,6 +90,8 @@ def manifold_to_spec(manifold: Manifold) -> dict[str, object]:
     """A JSON-able description of a manifold (for saving)."""
     if isinstance(manifold, UnitQuaternion):
         return {"type": "UnitQuaternion"}
+    if isinstance(manifold, Product):
+        return {"type": "Product", "factors": [manifold_to_spec(f) for f in manifold.factors]}
     for cls in (Sphere, SPD, Euclidean):
         if isinstance(manifold, cls):
             return {"type": cls.__name__, "n": manifold.n}  # type: ignore[attr-defined]
@@ -81,6 +103,8 @@ def manifold_from_spec(spec: dict[str, object]) -> Manifold:
     kind = spec.get("type")
     if kind == "UnitQuaternion":
         return UnitQuaternion()
+    if kind == "Product":
+        return Product(*[manifold_from_spec(f) for f in spec["factors"]])  # type: ignore[union-attr]
     table = {"Sphere": Sphere, "SPD": SPD, "Euclidean": Euclidean}
     if kind not in table:
         raise ValueError(f"unknown manifold type {kind!r} in saved model; expected one of {sorted(table) + ['UnitQuaternion']}")
@@ -217,10 +241,8 @@ class SDSRM:
             raise ValueError(f"dt must be a positive number, got {dt!r}")
         m = self.manifold
         clean = validate_demos(m, demos)
-        if isinstance(m, UnitQuaternion):
-            clean = [make_quaternions_continuous(d) for d in clean]
-            # q and -q are one rotation: put every demo in the hemisphere of the first one's end.
-            clean = [d if np.dot(d[-1], clean[0][-1]) >= 0 else -d for d in clean]
+        clean = [make_continuous(m, d) for d in clean]
+        clean = [_same_hemisphere(m, d, clean[0][-1]) for d in clean]
         if goal is not None:
             goal = validate_demos(m, [np.stack([goal, goal])])[0][0]
         clean, g = align_to_goal(m, clean, goal)
@@ -352,7 +374,7 @@ class SDSRM:
         if g.shape != self.manifold.point_shape:
             raise ValueError(f"goal has shape {g.shape}; expected {self.manifold.point_shape}")
         viol = float(self.manifold.violation(g))
-        tol = 1e-6 if isinstance(self.manifold, Sphere) else self.manifold.default_atol
+        tol = self.manifold.default_atol
         if not viol <= tol:
             raise ValueError(f"goal is not on {self.manifold!r} (deviation {viol:.3g})")
         g = self.manifold.projection(g)
@@ -390,10 +412,10 @@ class SDSRM:
     def _to_chart_checked(self, x: Array, what: str, index: int | None = None) -> Array:
         """:meth:`to_chart` that rejects points at the antipode of the goal (spheres)."""
         c = self.to_chart(x)
-        if isinstance(self.manifold, Sphere):
-            flat_x = x.reshape(-1, *self.manifold.point_shape)
-            ref = self._goal if self.tangent_space == "goal" else self._origin
-            angle = np.atleast_1d(self.manifold.dist(ref[None], flat_x))
+        ref = self._goal if self.tangent_space == "goal" else self._origin
+        parts = _sphere_factors(self.manifold, ref[None], x.reshape(-1, *self.manifold.point_shape))
+        if parts:
+            angle = np.max([np.atleast_1d(f.dist(r, p)) for f, r, p in parts], axis=0)
             bad = angle > np.pi - ANTIPODE_MARGIN
             if np.any(bad):
                 j = int(np.argmax(bad))
@@ -725,7 +747,7 @@ class Reproduction:
         if np.any(bad):
             raise ValueError(f"start {int(np.argmax(bad))} contains NaN or inf")
         viol = np.atleast_1d(m.violation(x0))
-        tol = 1e-6 if isinstance(m, Sphere) else m.default_atol
+        tol = m.default_atol
         if np.any(viol > tol):
             j = int(np.argmax(viol > tol))
             raise ValueError(f"start {j} is not on {m!r} (deviation {viol.reshape(-1)[j]:.3g})")

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .manifolds import SPD, Manifold, Sphere, quat_from_matrix
+from .manifolds import SPD, Manifold, Product, Sphere, UnitQuaternion, quat_from_matrix
 from .manifolds.base import Array
 
 #: A unit quaternion (or sphere point) whose norm differs from 1 by more than this is rejected;
@@ -150,26 +150,46 @@ def validate_demos(manifold: Manifold, demos: Sequence[ArrayLike]) -> list[Array
         if np.any(bad):
             j = int(np.argmax(bad))
             raise DemoError(f"demo {i}, sample {j} contains NaN or inf")
-        if isinstance(manifold, Sphere):
-            norms = np.linalg.norm(d, axis=1)
-            off = np.abs(norms - 1.0) > UNIT_NORM_TOLERANCE
-            if np.any(off):
-                j = int(np.argmax(off))
-                raise DemoError(
-                    f"demo {i}, sample {j} has norm {norms[j]:.6g}; {manifold!r} expects unit norm "
-                    f"(within {UNIT_NORM_TOLERANCE:g})"
-                )
-            d = d / norms[:, None]
-        elif isinstance(manifold, SPD):
-            viol = manifold.violation(d)
-            off = viol > manifold.default_atol
-            if np.any(off):
-                j = int(np.argmax(off))
-                eig = np.linalg.eigvalsh(0.5 * (d[j] + d[j].T))
-                raise DemoError(
-                    f"demo {i}, sample {j} is not symmetric positive definite "
-                    f"(asymmetry {np.abs(d[j] - d[j].T).max():.3g}, smallest eigenvalue {eig[0]:.3g})"
-                )
-            d = 0.5 * (d + np.swapaxes(d, 1, 2))
-        out.append(d)
+        out.append(_checked_points(manifold, d, f"demo {i}"))
     return out
+
+
+def _checked_points(manifold: Manifold, d: Array, where: str, what: str = "") -> Array:
+    """Samples ``d`` (``(L, *point_shape)``, finite) checked to lie on ``manifold`` and cleaned.
+
+    Unit vectors within :data:`UNIT_NORM_TOLERANCE` are renormalised, SPD matrices symmetrised;
+    products are checked factor by factor (``what`` names the factor in the message)."""
+    if isinstance(manifold, Product):
+        parts = manifold._split(d)
+        return manifold._join([_checked_points(f, p, where, f" ({f!r} part)") for f, p in zip(manifold.factors, parts)])
+    if isinstance(manifold, Sphere):
+        norms = np.linalg.norm(d, axis=1)
+        off = np.abs(norms - 1.0) > UNIT_NORM_TOLERANCE
+        if np.any(off):
+            j = int(np.argmax(off))
+            raise DemoError(
+                f"{where}, sample {j}{what} has norm {norms[j]:.6g}; {manifold!r} expects unit norm "
+                f"(within {UNIT_NORM_TOLERANCE:g})"
+            )
+        return d / norms[:, None]
+    if isinstance(manifold, SPD):
+        viol = manifold.violation(d)
+        off = viol > manifold.default_atol
+        if np.any(off):
+            j = int(np.argmax(off))
+            eig = np.linalg.eigvalsh(0.5 * (d[j] + d[j].T))
+            raise DemoError(
+                f"{where}, sample {j}{what} is not symmetric positive definite "
+                f"(asymmetry {np.abs(d[j] - d[j].T).max():.3g}, smallest eigenvalue {eig[0]:.3g})"
+            )
+        return 0.5 * (d + np.swapaxes(d, 1, 2))
+    return d
+
+
+def make_continuous(manifold: Manifold, demo: Array) -> Array:
+    """Sign-continuous unit quaternions in ``demo`` (also in the quaternion factors of products)."""
+    if isinstance(manifold, UnitQuaternion):
+        return make_quaternions_continuous(demo)
+    if isinstance(manifold, Product):
+        return manifold._join([make_continuous(f, p) for f, p in zip(manifold.factors, manifold._split(demo))])
+    return demo

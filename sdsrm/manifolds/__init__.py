@@ -1,6 +1,7 @@
 """Riemannian manifolds used by SDS-RM (see :mod:`sdsrm.manifolds.base` for the conventions)."""
 
 from .base import Manifold
+from .product import Product
 from .euclidean import Euclidean
 from .quaternion import (
     UnitQuaternion,
@@ -20,6 +21,7 @@ __all__ = [
     "Sphere",
     "UnitQuaternion",
     "SPD",
+    "Product",
     "mandel",
     "mandel_inverse",
     "sym_function",

@@ -24,7 +24,7 @@ class Sphere(Manifold):
     that may meet antipodal points check for them; :class:`sdsrm.SDSRM` raises).
     """
 
-    default_atol = 1e-8
+    default_atol = 1e-6  # unit norm to 1e-6: round-off of data from elsewhere passes
 
     def __init__(self, n: int) -> None:
         if int(n) < 1:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sdsrm.manifolds import SPD, Euclidean, Manifold, Sphere, UnitQuaternion
+from sdsrm.manifolds import SPD, Euclidean, Manifold, Product, Sphere, UnitQuaternion
 
 
 def goal_of(m: Manifold) -> np.ndarray:
@@ -31,7 +31,7 @@ def synthetic_demos(m: Manifold, n_demos: int = 4, n_samples: int = 101, seed: i
     return demos
 
 
-CONVERGENCE_MANIFOLDS = [UnitQuaternion(), SPD(2), SPD(3), Euclidean(3), Sphere(2)]
+CONVERGENCE_MANIFOLDS = [UnitQuaternion(), SPD(2), SPD(3), Euclidean(3), Sphere(2), Product(Euclidean(3), UnitQuaternion())]
 
 
 @pytest.fixture(params=CONVERGENCE_MANIFOLDS, ids=[repr(m) for m in CONVERGENCE_MANIFOLDS])
@@ -54,4 +54,6 @@ def random_points(m: Manifold, centre: np.ndarray, n: int, seed: int, max_dist: 
 def far_distance(m: Manifold) -> float:
     """How far from the goal random starts go: near the antipode on spheres (170 deg of the 180 deg
     available), several data scales elsewhere."""
+    if isinstance(m, Product):
+        return 0.9 * np.pi if any(isinstance(f, Sphere) for f in m.factors) else 4.0
     return 0.94 * np.pi if isinstance(m, Sphere) else 4.0

@@ -10,6 +10,7 @@ from hypothesis.extra.numpy import arrays
 
 from sdsrm.manifolds import (
     SPD,
+    Product,
     Euclidean,
     Manifold,
     Sphere,
@@ -24,13 +25,22 @@ from sdsrm.manifolds import (
     quat_to_matrix,
 )
 
-MANIFOLDS = [Euclidean(3), Sphere(2), Sphere(3), UnitQuaternion(), SPD(2), SPD(3)]
+MANIFOLDS = [
+    Euclidean(3),
+    Sphere(2),
+    Sphere(3),
+    UnitQuaternion(),
+    SPD(2),
+    SPD(3),
+    Product(Euclidean(3), UnitQuaternion()),
+    Product(UnitQuaternion(), SPD(2)),
+]
 IDS = [repr(m) for m in MANIFOLDS]
 # Tangent vectors are kept below this norm so that log stays well inside its domain
 # (the injectivity radius of spheres is pi).
 MAX_NORM = 2.5
 
-coords = arrays(np.float64, 6, elements=st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False))
+coords = arrays(np.float64, 7, elements=st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False))
 
 
 def _point(m: Manifold, c: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
@@ -90,7 +100,7 @@ def test_transport_keeps_inner_products(m: Manifold, c1, c2, c3, c4) -> None:
 
 @pytest.mark.parametrize("m", MANIFOLDS, ids=IDS)
 @settings(max_examples=30, deadline=None)
-@given(cs=arrays(np.float64, (5, 2, 6), elements=st.floats(-1.0, 1.0, allow_nan=False)))
+@given(cs=arrays(np.float64, (5, 2, 7), elements=st.floats(-1.0, 1.0, allow_nan=False)))
 def test_batched_equals_looped_and_on_manifold(m: Manifold, cs: np.ndarray) -> None:
     xs = np.stack([_point(m, c[0]) for c in cs])
     ys = np.stack([_point(m, c[1]) for c in cs])

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from sdsrm import SDSRM, DemoError, NotFittedError
-from sdsrm.manifolds import SPD, Euclidean, Manifold, Sphere, UnitQuaternion
+from sdsrm.manifolds import SPD, Euclidean, Manifold, Product, Sphere, UnitQuaternion
 
 from .conftest import far_distance, goal_of, random_points, synthetic_demos
 
@@ -21,6 +21,10 @@ def _fit(m: Manifold, **kw) -> tuple[SDSRM, list[np.ndarray]]:
 
 
 def _assert_on_manifold(m: Manifold, path: np.ndarray) -> None:
+    if isinstance(m, Product):
+        for f, part in zip(m.factors, m._split(path)):
+            _assert_on_manifold(f, part)
+        return
     flat = path.reshape(-1, *m.point_shape)
     if isinstance(m, Sphere):
         assert np.max(np.abs(np.linalg.norm(flat, axis=-1) - 1.0)) <= 1e-12
@@ -287,3 +291,17 @@ def test_psi_jacobian_and_inverse_match_finite_differences(manifold: Manifold) -
     exact_inv = np.linalg.inv(jac[ok])
     rel = np.linalg.norm(inv_fd[ok] - exact_inv, axis=(1, 2)) / np.linalg.norm(exact_inv, axis=(1, 2))
     assert np.all(rel < 1e-3), rel.max()
+
+
+def test_product_input_is_checked_per_factor_and_made_continuous() -> None:
+    m = Product(Euclidean(3), UnitQuaternion())
+    demos = synthetic_demos(m)
+    bad = demos[1].copy()
+    bad[7, 3:] *= 1.5
+    with pytest.raises(DemoError, match=r"demo 1, sample 7 \(UnitQuaternion\(\) part\) has norm 1.5"):
+        SDSRM(m, 8).fit([demos[0], bad], DT)
+    flipped = demos[2].copy()
+    flipped[30:, 3:] *= -1.0  # a quaternion sign jump inside the pose demo
+    a = SDSRM(m, 8).fit(demos, DT)
+    b = SDSRM(m, 8).fit([demos[0], demos[1], flipped, demos[3]], DT)
+    assert np.allclose(a.rollout(demos[0][0], 50), b.rollout(demos[0][0], 50))
