@@ -42,7 +42,7 @@ from .gmm import GaussianMixture
 from .gmr import GMR
 from .manifolds import SPD, Euclidean, Manifold, Product, Sphere, UnitQuaternion
 from .manifolds.base import Array
-from .preprocess import DemoError, align_to_goal, make_continuous, validate_demos
+from .preprocess import DemoError, align_to_goal, consistent_quaternions, validate_demos
 
 TangentSpace = Literal["goal", "fixed"]
 Inverse = Literal["newton", "gmr"]
@@ -69,17 +69,6 @@ def _sphere_factors(m: Manifold, ref: Array, x: Array) -> list[tuple[Sphere, Arr
     if isinstance(m, Product):
         return [(f, r, p) for f, r, p in zip(m.factors, m._split(ref), m._split(x)) if isinstance(f, Sphere)]
     return []
-
-
-def _same_hemisphere(m: Manifold, demo: Array, ref: Array) -> Array:
-    """``q`` and ``-q`` are one rotation: put a demo's quaternions (also those of a product's
-    quaternion factors) in the hemisphere of ``ref``, the first demo's end."""
-    if isinstance(m, UnitQuaternion):
-        return demo if np.dot(demo[-1], ref) >= 0 else -demo
-    if isinstance(m, Product):
-        parts = [_same_hemisphere(f, d, r) for f, d, r in zip(m.factors, m._split(demo), m._split(ref))]
-        return m._join(parts)
-    return demo
 
 
 class NotFittedError(ValueError):
@@ -241,8 +230,7 @@ class SDSRM:
             raise ValueError(f"dt must be a positive number, got {dt!r}")
         m = self.manifold
         clean = validate_demos(m, demos)
-        clean = [make_continuous(m, d) for d in clean]
-        clean = [_same_hemisphere(m, d, clean[0][-1]) for d in clean]
+        clean = consistent_quaternions(m, clean)
         if goal is not None:
             goal = validate_demos(m, [np.stack([goal, goal])])[0][0]
         clean, g = align_to_goal(m, clean, goal)

@@ -186,6 +186,22 @@ def _checked_points(manifold: Manifold, d: Array, where: str, what: str = "") ->
     return d
 
 
+def consistent_quaternions(manifold: Manifold, demos: Sequence[Array]) -> list[Array]:
+    """Unit quaternions (also a product's quaternion factors) made sign-continuous within each
+    demo, and each demo put in the hemisphere of the first demo's end (``q`` and ``-q`` are one
+    rotation); other manifolds are returned unchanged."""
+    out = [make_continuous(manifold, d) for d in demos]
+    return [_same_hemisphere(manifold, d, out[0][-1]) for d in out]
+
+
+def _same_hemisphere(m: Manifold, demo: Array, ref: Array) -> Array:
+    if isinstance(m, UnitQuaternion):
+        return demo if np.dot(demo[-1], ref) >= 0 else -demo
+    if isinstance(m, Product):
+        return m._join([_same_hemisphere(f, d, r) for f, d, r in zip(m.factors, m._split(demo), m._split(ref))])
+    return demo
+
+
 def make_continuous(manifold: Manifold, demo: Array) -> Array:
     """Sign-continuous unit quaternions in ``demo`` (also in the quaternion factors of products)."""
     if isinstance(manifold, UnitQuaternion):

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike
 from .manifolds import SPD, Euclidean, UnitQuaternion, quat_conjugate, quat_log, quat_multiply
 from .manifolds.base import Array
 from .model import SDSRM, NotFittedError, Reproduction
-from .preprocess import DemoError, make_quaternions_continuous, resample, validate_demos
+from .preprocess import DemoError, consistent_quaternions, resample, validate_demos
 from .stiffness import stiffness_from_demos
 
 #: A measured pose further than this from the desired one re-anchors the skill (a push).
@@ -141,8 +141,7 @@ class PoseSkill:
         for i, (p, q) in enumerate(zip(pos, ori)):
             if len(p) != len(q):
                 raise DemoError(f"demo {i} has {len(p)} positions but {len(q)} orientations")
-        ori = [make_quaternions_continuous(q) for q in ori]
-        ori = [q if np.dot(q[-1], ori[0][-1]) >= 0 else -q for q in ori]
+        ori = consistent_quaternions(UnitQuaternion(), ori)
         kw = dict(gain=self.gain, seed=self.seed, **self.motion_options)
         # A system the teacher never moved (say, the orientation) only holds its goal.
         moves_p = max(float(np.max(np.linalg.norm(p - p[-1], axis=1))) for p in pos) > STILL_DISTANCE_M
