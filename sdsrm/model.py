@@ -71,6 +71,21 @@ def _sphere_factors(m: Manifold, ref: Array, x: Array) -> list[tuple[Sphere, Arr
     return []
 
 
+#: ``cos(pi - ANTIPODE_MARGIN)``: on a sphere, ``angle(x, ref) > pi - ANTIPODE_MARGIN`` is
+#: ``x . ref < _ANTIPODE_COS |x| |ref|`` (one dot product instead of a distance).
+_ANTIPODE_COS = float(np.cos(np.pi - ANTIPODE_MARGIN))
+
+
+def _near_antipode(ref: Array, x: Array) -> Array:
+    """Whether the angle between ``x`` and ``ref`` (shapes ``(..., n+1)``) exceeds ``pi - ANTIPODE_MARGIN``.
+
+    Also true at the exact antipode, where ``Sphere.log`` returns zero; false for NaN.
+    """
+    dot = np.einsum("...i,...i->...", x, ref)
+    norms = np.sqrt(np.einsum("...i,...i->...", x, x) * np.einsum("...i,...i->...", ref, ref))
+    return dot < _ANTIPODE_COS * norms
+
+
 class NotFittedError(ValueError):
     """A method that needs a fitted model was called before :meth:`SDSRM.fit`."""
 
@@ -386,7 +401,8 @@ class SDSRM:
         x = np.asarray(x, dtype=float)
         m = self.manifold
         if self.tangent_space == "goal":
-            return m.log_coords(self._goal, x) @ self._to_model.T
+            # ndarray.dot: the same product as ``@``, with less overhead for one point
+            return m.log_coords(self._goal, x).dot(self._to_model.T)
         return m.log_coords(self._origin, x) - self._goal_coords
 
     def from_chart(self, c: ArrayLike) -> Array:
@@ -394,18 +410,23 @@ class SDSRM:
         c = np.asarray(c, dtype=float)
         m = self.manifold
         if self.tangent_space == "goal":
-            return m.exp_coords(self._goal, c @ self._from_model.T)
+            return m.exp_coords(self._goal, c.dot(self._from_model.T))
         return m.exp_coords(self._origin, c + self._goal_coords)
 
     def _to_chart_checked(self, x: Array, what: str, index: int | None = None) -> Array:
         """:meth:`to_chart` that rejects points at the antipode of the goal (spheres)."""
         c = self.to_chart(x)
+        m = self.manifold
         ref = self._goal if self.tangent_space == "goal" else self._origin
-        parts = _sphere_factors(self.manifold, ref[None], x.reshape(-1, *self.manifold.point_shape))
+        if isinstance(m, Sphere) and x.ndim == 1:
+            # One point (the reproduction loop): the test of _near_antipode on Python floats.
+            if float(x.dot(ref)) >= _ANTIPODE_COS * (float(x.dot(x)) * float(ref.dot(ref))) ** 0.5:
+                return c
+        parts = _sphere_factors(m, ref[None], x.reshape(-1, *m.point_shape))
         if parts:
-            angle = np.max([np.atleast_1d(f.dist(r, p)) for f, r, p in parts], axis=0)
-            bad = angle > np.pi - ANTIPODE_MARGIN
-            if np.any(bad):
+            bad = np.logical_or.reduce([_near_antipode(r, p) for _, r, p in parts])
+            if bad.any():
+                angle = np.max([np.atleast_1d(f.dist(r, p)) for f, r, p in parts], axis=0)
                 j = int(np.argmax(bad))
                 where = f"{what} {index}, sample {j}" if index is not None else f"{what} {j}"
                 centre = "goal" if self.tangent_space == "goal" else "base point of the fixed tangent space"

@@ -10,46 +10,136 @@ at ``g`` is the 4-vector ``(0, omega) * g``; with it, every map agrees with :cla
 (3) and the distance is ``arccos(q . g)``. ``q`` and ``-q`` are different points here (the
 same rotation): make demonstrations sign-continuous first
 (:func:`sdsrm.preprocess.make_quaternions_continuous`).
+
+Speed: the reproduction loop calls these maps on one point at a time, where each numpy call
+costs about a microsecond. So :func:`quat_multiply`, :func:`quat_exp`, :func:`quat_log` and
+:meth:`UnitQuaternion.log_coords` / :meth:`~UnitQuaternion.exp_coords` compute single points
+(1-D arrays) with Python floats (the ``_*_1`` helpers, the same formulas), and batches with a
+few whole-array numpy calls.
 """
 
 from __future__ import annotations
+
+import math
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .base import Array
-from .sphere import Sphere
+from .sphere import Sphere, _norm, _sinc
+
+Floats = Sequence[float]  # one point as Python floats (``ndarray.tolist()``)
+Quat = tuple[float, float, float, float]
+Vec3 = tuple[float, float, float]
 
 
-def quat_multiply(p: ArrayLike, q: ArrayLike) -> Array:
-    """Hamilton product ``p * q`` of quaternions ``(w, x, y, z)``; shape ``(..., 4)``."""
-    p = np.asarray(p, dtype=float)
-    q = np.asarray(q, dtype=float)
-    pw, px, py, pz = np.moveaxis(p, -1, 0)
-    qw, qx, qy, qz = np.moveaxis(q, -1, 0)
-    return np.stack(
-        [
-            pw * qw - px * qx - py * qy - pz * qz,
-            pw * qx + px * qw + py * qz - pz * qy,
-            pw * qy - px * qz + py * qw + pz * qx,
-            pw * qz + px * qy - py * qx + pz * qw,
-        ],
-        axis=-1,
+def _hamilton_tensor() -> Array:
+    """``T`` of shape (4, 4, 4) with ``(p * q)_k = sum_ij T[k, i, j] p_i q_j``."""
+    t = np.zeros((4, 4, 4))
+    # (k, i, j, sign) of each term of the Hamilton product
+    terms = [
+        (0, 0, 0, 1), (0, 1, 1, -1), (0, 2, 2, -1), (0, 3, 3, -1),
+        (1, 0, 1, 1), (1, 1, 0, 1), (1, 2, 3, 1), (1, 3, 2, -1),
+        (2, 0, 2, 1), (2, 1, 3, -1), (2, 2, 0, 1), (2, 3, 1, 1),
+        (3, 0, 3, 1), (3, 1, 2, 1), (3, 2, 1, -1), (3, 3, 0, 1),
+    ]  # fmt: skip
+    for k, i, j, sign in terms:
+        t[k, i, j] = sign
+    return t
+
+
+#: ``p @ _LEFT`` is the matrix ``L(p)`` (flattened, row-major) with ``p * q = L(p) q``; (4, 16).
+_LEFT = np.ascontiguousarray(np.transpose(_hamilton_tensor(), (1, 0, 2)).reshape(4, 16))
+#: Up to this many input numbers, :func:`quat_multiply` goes through ``L(p)`` (few numpy calls);
+#: above, through the component formulas (fewer flops). Both cost the same around here.
+_SMALL_BATCH = 12288
+_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
+#: The pure quaternions ``(0, e_i)``, shape (3, 4).
+_PURE = np.eye(4)[1:]
+#: Below this ``|v|`` the log uses its limit ``v`` (``t/s`` could overflow for denormal ``s``).
+_TINY = 1e-300
+
+
+def _is_single(a: object, size: int) -> bool:
+    """Whether ``a`` is one float array of shape ``(size,)`` (the Python-float fast path)."""
+    return type(a) is np.ndarray and a.shape == (size,) and a.dtype == np.float64
+
+
+# ------------------------------------------------------------- single points, Python floats
+def _mul_1(p: Floats, q: Floats) -> Quat:
+    """Hamilton product of two quaternions given as Python floats."""
+    pw, px, py, pz = p
+    qw, qx, qy, qz = q
+    return (
+        pw * qw - px * qx - py * qy - pz * qz,
+        pw * qx + px * qw + py * qz - pz * qy,
+        pw * qy - px * qz + py * qw + pz * qx,
+        pw * qz + px * qy - py * qx + pz * qw,
     )
 
 
+def _exp_1(omega: Floats) -> Quat:
+    """:func:`quat_exp` of one 3-vector given as floats."""
+    a, b, c = omega
+    t = math.sqrt(a * a + b * b + c * c)
+    if not t < math.inf:  # NaN or inf: NaN like numpy (math.sin(inf) would raise)
+        return (math.nan,) * 4
+    k = math.sin(t) / t if t > 0.0 else 1.0
+    return (math.cos(t), a * k, b * k, c * k)
+
+
+def _log_1(q: Floats) -> Vec3:
+    """:func:`quat_log` of one quaternion given as floats."""
+    w, a, b, c = q
+    s = math.sqrt(a * a + b * b + c * c)
+    k = math.atan2(s, w) / s if s > _TINY else 1.0
+    return (a * k, b * k, c * k)
+
+
+def _normalized_1(q: Floats) -> Quat:
+    """``q / |q|`` for one quaternion as Python floats (NaN for zero, like numpy)."""
+    w, a, b, c = q
+    n = math.sqrt(w * w + a * a + b * b + c * c)
+    k = 1.0 / n if n > 0.0 else math.nan
+    return (w * k, a * k, b * k, c * k)
+
+
+# --------------------------------------------------------------------- batched, numpy
+def quat_multiply(p: ArrayLike, q: ArrayLike) -> Array:
+    """Hamilton product ``p * q`` of quaternions ``(w, x, y, z)``; shape ``(..., 4)``.
+
+    ``p`` and ``q`` broadcast against each other.
+    """
+    if _is_single(p, 4) and _is_single(q, 4):
+        return np.array(_mul_1(p.tolist(), q.tolist()))
+    p = np.asarray(p, dtype=float)
+    q = np.asarray(q, dtype=float)
+    if p.size + q.size <= _SMALL_BATCH:
+        left = (p @ _LEFT).reshape(*p.shape[:-1], 4, 4)
+        return np.einsum("...kj,...j->...k", left, q)
+    pw, px, py, pz = np.ascontiguousarray(np.moveaxis(p, -1, 0))
+    qw, qx, qy, qz = np.ascontiguousarray(np.moveaxis(q, -1, 0))
+    out = np.empty(np.broadcast_shapes(p.shape, q.shape))
+    out[..., 0] = pw * qw - px * qx - py * qy - pz * qz
+    out[..., 1] = pw * qx + px * qw + py * qz - pz * qy
+    out[..., 2] = pw * qy - px * qz + py * qw + pz * qx
+    out[..., 3] = pw * qz + px * qy - py * qx + pz * qw
+    return out
+
+
 def quat_conjugate(q: ArrayLike) -> Array:
-    """Conjugate ``(w, -x, -y, -z)``; shape ``(..., 4)``."""
-    q = np.array(q, dtype=float, copy=True)
-    q[..., 1:] *= -1.0
-    return q
+    """Conjugate ``(w, -x, -y, -z)``; shape ``(..., 4)`` (a new array)."""
+    return np.asarray(q, dtype=float) * _CONJ
 
 
 def quat_exp(omega: ArrayLike) -> Array:
     """``exp((0, omega))`` as a unit quaternion; ``omega`` shape ``(..., 3)`` -> ``(..., 4)``."""
+    if _is_single(omega, 3):
+        return np.array(_exp_1(omega.tolist()))
     omega = np.asarray(omega, dtype=float)
-    t = np.linalg.norm(omega, axis=-1, keepdims=True)
-    return np.concatenate([np.cos(t), omega * np.sinc(t / np.pi)], axis=-1)
+    t = _norm(omega)
+    return np.concatenate([np.cos(t), omega * _sinc(t)], axis=-1)
 
 
 def quat_log(q: ArrayLike) -> Array:
@@ -58,12 +148,13 @@ def quat_log(q: ArrayLike) -> Array:
     Uses ``atan2(|v|, w)``, which equals ``arccos(w)`` on unit quaternions and is accurate near
     the identity. Returns zero for ``|v| = 0`` (also at ``-1``, where the log is undefined).
     """
+    if _is_single(q, 4):
+        return np.array(_log_1(q.tolist()))
     q = np.asarray(q, dtype=float)
     v = q[..., 1:]
-    s = np.linalg.norm(v, axis=-1, keepdims=True)
+    s = _norm(v)
     t = np.arctan2(s, q[..., :1])
-    scale = np.where(s > 1e-300, t / np.where(s > 1e-300, s, 1.0), 1.0)
-    return v * scale
+    return v * np.divide(t, s, out=np.ones_like(s), where=s > _TINY)
 
 
 def quat_from_matrix(rot: ArrayLike) -> Array:
@@ -113,8 +204,7 @@ class UnitQuaternion(Sphere):
     def basis(self, x: ArrayLike) -> Array:
         """Orthonormal basis ``(0, e_i) * x`` of ``T_x S^3``; shape ``(..., 4, 3)``."""
         x = np.asarray(x, dtype=float)
-        pure = np.concatenate([np.zeros((3, 1)), np.eye(3)], axis=1)  # (3, 4)
-        cols = quat_multiply(pure, x[..., None, :])  # (..., 3, 4)
+        cols = quat_multiply(_PURE, x[..., None, :])  # (..., 3, 4)
         return np.swapaxes(cols, -1, -2)
 
     def to_coords(self, base: ArrayLike, v: ArrayLike) -> Array:
@@ -126,11 +216,18 @@ class UnitQuaternion(Sphere):
         return quat_multiply(pure, base)
 
     def log_coords(self, base: ArrayLike, x: ArrayLike) -> Array:
+        """``log(x * conj(base))``; shape ``(..., 3)``."""
+        if _is_single(base, 4) and _is_single(x, 4):
+            gw, gx, gy, gz = base.tolist()
+            return np.array(_log_1(_mul_1(x.tolist(), (gw, -gx, -gy, -gz))))
         return quat_log(quat_multiply(x, quat_conjugate(base)))
 
     def exp_coords(self, base: ArrayLike, c: ArrayLike) -> Array:
+        """``exp(c) * base``, renormalised; shape ``(..., 4)``."""
+        if _is_single(base, 4) and _is_single(c, 3):
+            return np.array(_normalized_1(_mul_1(_exp_1(c.tolist()), base.tolist())))
         q = quat_multiply(quat_exp(c), base)
-        return q / np.linalg.norm(q, axis=-1, keepdims=True)
+        return q / _norm(q)
 
     def identity(self) -> Array:
         return np.array([1.0, 0.0, 0.0, 0.0])

@@ -13,8 +13,13 @@ from numpy.typing import ArrayLike
 from .base import Array, Manifold
 
 def _sinc(t: Array) -> Array:
-    """``sin(t) / t`` with the limit 1 at 0."""
-    return np.sinc(t / np.pi)
+    """``sin(t) / t`` with the limit 1 at 0 (NaN stays NaN)."""
+    return np.divide(np.sin(t), t, out=np.ones_like(t), where=t != 0.0)
+
+
+def _norm(v: Array) -> Array:
+    """Euclidean norm over the last axis, keepdims (``np.linalg.norm`` is slower)."""
+    return np.sqrt(np.einsum("...i,...i->...", v, v))[..., None]
 
 
 class Sphere(Manifold):
@@ -37,21 +42,20 @@ class Sphere(Manifold):
     def exp(self, base: ArrayLike, v: ArrayLike) -> Array:
         x = np.asarray(base, dtype=float)
         v = np.asarray(v, dtype=float)
-        t = np.linalg.norm(v, axis=-1, keepdims=True)
+        t = _norm(v)
         out = x * np.cos(t) + v * _sinc(t)
         # Renormalise to remove round-off; exact points stay unit norm to 1e-16.
-        return out / np.linalg.norm(out, axis=-1, keepdims=True)
+        return out / _norm(out)
 
     def log(self, base: ArrayLike, x: ArrayLike) -> Array:
         b = np.asarray(base, dtype=float)
         x = np.asarray(x, dtype=float)
-        c = np.clip(np.sum(b * x, axis=-1, keepdims=True), -1.0, 1.0)
+        c = np.clip(np.einsum("...i,...i->...", b, x)[..., None], -1.0, 1.0)
         u = x - c * b
-        s = np.linalg.norm(u, axis=-1, keepdims=True)
+        s = _norm(u)
         # atan2 is accurate for small and large angles, unlike arccos.
         t = np.arctan2(s, c)
-        scale = np.where(s > 1e-300, t / np.where(s > 1e-300, s, 1.0), 1.0)
-        return u * scale
+        return u * np.divide(t, s, out=np.ones_like(s), where=s > 1e-300)
 
     def transport(self, src: ArrayLike, dst: ArrayLike, v: ArrayLike) -> Array:
         x = np.asarray(src, dtype=float)
