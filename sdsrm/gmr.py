@@ -21,6 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import native
 from .gmm import Array, GaussianMixture
 
 _LOG_2PI = float(np.log(2.0 * np.pi))
@@ -95,6 +96,25 @@ class GMR:
         # Stacked so that one matmul gives both P_k x and A_k x.
         self._stack = np.concatenate([self.precisions, self.gains], axis=1).reshape(-1, self.d_in)
         self._p_mu = np.einsum("kij,kj->ki", self.precisions, self.mu_in)
+        self.packed = self._pack()
+
+    def _pack(self) -> Array:
+        """The mixture as one float64 vector, the layout of the C kernels (``sdsrm/_native.c``):
+        ``log_weights (K) | mu_in (K, d_in) | precisions (K, d_in, d_in) | gains (K, d_out, d_in) |
+        offsets (K, d_out)``."""
+        parts = [self.log_weights, self.mu_in, self.precisions, self.gains, self.offsets]
+        return np.ascontiguousarray(np.concatenate([np.ravel(p) for p in parts]), dtype=float)
+
+    def _native_predict(self, flat: Array, with_jacobian: bool) -> tuple[Array, Array | None] | None:
+        """``y`` and ``J`` of the points ``flat (B, d_in)`` from the C kernel, or ``None`` if it is off."""
+        kernels = native.kernels()
+        if kernels is None:
+            return None
+        y = np.empty((flat.shape[0], self.d_out))
+        jac = np.empty((flat.shape[0], self.d_out, self.d_in)) if with_jacobian else None
+        k = self.log_weights.shape[0]
+        kernels.gmr_predict(self.packed, k, self.d_in, self.d_out, np.ascontiguousarray(flat, dtype=float), y, jac)
+        return y, jac
 
     def _terms(self, x: Array) -> tuple[Array, Array, Array]:
         """Responsibilities ``h (B, K)``, ``P_k (x - mu_k)`` ``(B, K, d_in)`` and ``yhat_k (B, K, d_out)``."""
@@ -113,6 +133,9 @@ class GMR:
         """Conditional mean; ``x`` shape ``(..., d_in)`` -> ``(..., d_out)``."""
         x = np.asarray(x, dtype=float)
         flat = x.reshape(-1, self.d_in)
+        fast = self._native_predict(flat, with_jacobian=False)
+        if fast is not None:
+            return fast[0].reshape(*x.shape[:-1], self.d_out)
         h, _, yk = self._terms(flat)
         y = np.einsum("bk,bki->bi", h, yk)
         return y.reshape(*x.shape[:-1], self.d_out)
@@ -132,6 +155,10 @@ class GMR:
         """
         x = np.asarray(x, dtype=float)
         flat = x.reshape(-1, self.d_in)
+        fast = self._native_predict(flat, with_jacobian=True)
+        if fast is not None:
+            y, jac = fast
+            return y.reshape(*x.shape[:-1], self.d_out), jac.reshape(*x.shape[:-1], self.d_out, self.d_in)
         h, pd, yk = self._terms(flat)
         y = np.einsum("bk,bki->bi", h, yk)
         mean_pd = np.einsum("bk,bkj->bj", h, pd)

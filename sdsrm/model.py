@@ -38,6 +38,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import native
 from .gmm import GaussianMixture
 from .gmr import GMR
 from .manifolds import SPD, Euclidean, Manifold, Product, Sphere, UnitQuaternion
@@ -501,10 +502,12 @@ class SDSRM:
             return a, y - target, jac
         pri = flat if prior is None else prior
         mu = self.inverse_prior if prior_weight is None else float(prior_weight)
-        a, res, jac = self._newton(target, pri.copy(), pri, max_iter, mu)
+        a, res, jac = self._newton(target, pri, pri, max_iter, mu)
+        if mu != 0.0:
+            return a, res, jac
         # With a prior the objective is dominated near it; without, psi may have several
         # branches, so the swapped-GMR guess gets a second chance where no exact root was found.
-        todo = np.flatnonzero(np.einsum("bi,bi->b", res, res) > INVERSE_TOL**2) if mu == 0.0 else np.zeros(0, int)
+        todo = np.flatnonzero(np.einsum("bi,bi->b", res, res) > INVERSE_TOL**2)
         if todo.size:
             guess_gmr = self._backward.predict(flat[todo]) - self._backward_offset
             a2, res2, jac2 = self._newton(target[todo], guess_gmr, pri[todo], max_iter, mu)
@@ -516,8 +519,19 @@ class SDSRM:
     def _newton(self, target: Array, a0: Array, prior: Array, max_iter: int, mu: float) -> tuple[Array, Array, Array]:
         """Damped Gauss-Newton on ``|G(a) - target|^2 + mu |a - prior|^2``, batched ``(B, d)``.
 
-        Returns ``a``, ``G(a) - target`` and ``J_G(a)``."""
+        Returns ``a``, ``G(a) - target`` and ``J_G(a)``. Each point is solved on its own; the C
+        kernel (:mod:`sdsrm.native`) runs the same iteration point by point."""
         fwd = self._forward
+        kernels = native.kernels()
+        if kernels is not None:
+            a = np.array(a0, dtype=float, order="C")
+            res = np.empty_like(a)
+            jac = np.empty((a.shape[0], a.shape[1], a.shape[1]))
+            kernels.newton(
+                fwd.packed, fwd.log_weights.shape[0], a.shape[1], np.ascontiguousarray(target, dtype=float), a,
+                np.ascontiguousarray(prior, dtype=float), int(max_iter), float(mu), INVERSE_TOL, STEP_TOL, res, jac,
+            )
+            return a, res, jac
         a = a0.copy()
         y, jac = fwd.predict_with_jacobian(a)
         res = y - target
@@ -574,7 +588,7 @@ class SDSRM:
         c = self._to_chart_checked(np.asarray(x, dtype=float), what="point")
         a, res, jac = self._inverse_std(c.reshape(-1, self.manifold.dim) / self.scale_, None, prior_weight=0.0)
         # J a + r in chart units, with r = -scale * res
-        v = -self.gain_ * self.scale_ * (np.einsum("bij,bj->bi", jac, a) - res)
+        v = -self.gain_ * self.scale_ * ((jac @ a[:, :, None])[:, :, 0] - res)
         return v.reshape(c.shape)
 
     def step(self, x: ArrayLike, dt: float | None = None) -> Array:

@@ -3,7 +3,8 @@
 Every figure is the median of repeated runs in this process, with BLAS pinned to one thread
 (small matrices are slower with threads on 2 cores). Ratios compare against a baseline run in
 the same process: the vectorised 100-start rollout against 100 single rollouts in a loop, the
-velocity call against one evaluation of ``psi`` and its Jacobian.
+velocity call against one evaluation of ``psi`` and its Jacobian, and the C kernels
+(:mod:`sdsrm.native`) against the numpy code they accelerate.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import native
 from ..example import demo_orientations
 from ..manifolds import UnitQuaternion
 from ..model import SDSRM
@@ -71,6 +73,15 @@ def measure(repeat: int = 21, n_components: int = 10) -> dict[str, float]:
     out["rollout_100x1000_looped"] = median_time(lambda: [model.rollout(s, 1000) for s in starts], 3)
     out["step_online"] = median_time(lambda: model.start(x).step(), repeat * 5)
     out["em_iterations"] = float(model.n_iter_)
+    if native.enabled:
+        # The same calls on the numpy code, for the ratios.
+        native.enabled = False
+        try:
+            out["numpy_velocity"] = median_time(lambda: model.velocity(x), repeat * 5)
+            out["numpy_fit_101"] = median_time(lambda: SDSRM(m, n_components).fit(demos_101, 0.03), repeat)
+            out["numpy_step_online"] = median_time(lambda: model.start(x).step(), repeat * 5)
+        finally:
+            native.enabled = True
     return out
 
 
@@ -87,15 +98,23 @@ def run(args: argparse.Namespace) -> int:
             res = measure(args.repeat, args.components)
     else:
         res = measure(args.repeat, args.components)
+    if native.enabled:
+        print("C kernels (sdsrm._native): on; the ratios compare them with the numpy code in this process")
+    else:
+        print("C kernels (sdsrm._native): " + ("off (SDSRM_NATIVE=0)" if native.AVAILABLE else "not built") + "; numpy code only")
     ms = {k: v * 1e3 for k, v in res.items() if k != "em_iterations"}
+
+    def vs_numpy(key: str) -> str:
+        return f"; {res['numpy_' + key] / res[key]:.1f}x faster than numpy" if "numpy_" + key in res else ""
+
     rows = [
-        ("fit, 4 demos x 101 samples, K=%d" % args.components, ms["fit_101"], f"<= {TARGETS_MS['fit_101']:g} ms", f"paper {PAPER_FIT_S * 1e3:.0f} ms: {PAPER_FIT_S * 1e3 / ms['fit_101']:.0f}x faster"),
+        ("fit, 4 demos x 101 samples, K=%d" % args.components, ms["fit_101"], f"<= {TARGETS_MS['fit_101']:g} ms", f"paper {PAPER_FIT_S * 1e3:.0f} ms: {PAPER_FIT_S * 1e3 / ms['fit_101']:.0f}x faster" + vs_numpy("fit_101")),
         ("fit, 4 demos x 1000 samples", ms["fit_1000"], f"<= {TARGETS_MS['fit_1000']:g} ms", ""),
-        ("velocity(x), one point", ms["velocity"] * 1e3, f"<= {TARGETS_MS['velocity'] * 1e3:g} us", f"{res['velocity'] / res['psi_with_jacobian']:.1f}x one psi+Jacobian"),
+        ("velocity(x), one point", ms["velocity"] * 1e3, f"<= {TARGETS_MS['velocity'] * 1e3:g} us", f"{res['velocity'] / res['psi_with_jacobian']:.1f}x one psi+Jacobian" + vs_numpy("velocity")),
         ("velocity(x), 202 points batched, per point", ms["velocity_batched_per_point"] * 1e3, "", ""),
         ("rollout, 1000 steps", ms["rollout_1000"], f"<= {TARGETS_MS['rollout_1000']:g} ms", ""),
         ("rollout, 100 starts x 1000 steps (vectorised)", ms["rollout_100x1000_vectorised"], "", f"{res['rollout_100x1000_looped'] / res['rollout_100x1000_vectorised']:.1f}x faster than a loop"),
-        ("online step (start + 1 step)", ms["step_online"] * 1e3, "", ""),
+        ("online step (start + 1 step)", ms["step_online"] * 1e3, "", vs_numpy("step_online").lstrip("; ")),
     ]
     print(f"{'what':48s} {'median':>12s}  {'target':>12s}  note")
     for name, value, target, note in rows:

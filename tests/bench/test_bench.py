@@ -169,3 +169,15 @@ def test_perf_subcommand_is_registered() -> None:
     parser = build_parser()
     sub = next(a for a in parser._actions if a.dest == "command")
     assert set(sub.choices) == {"rlasa", "efficiency", "s2", "perf"}  # type: ignore[union-attr]
+
+
+def test_perf_runs_and_reports_what_it_measured(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "perf.json"
+    assert main(["perf", "--repeat", "1", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    res = json.loads(out.read_text())
+    for key in ("fit_101", "fit_1000", "velocity", "rollout_1000", "rollout_100x1000_vectorised", "step_online"):
+        assert np.isfinite(res[key]) and res[key] > 0.0, key
+    assert "velocity(x), one point" in text and "C kernels (sdsrm._native)" in text
+    if "numpy_velocity" in res:  # the C kernels ran, with the numpy code as the baseline
+        assert "x faster than numpy" in text
