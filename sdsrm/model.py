@@ -29,6 +29,7 @@ start itself. Closed loop means the state is re-read from a measurement
 
 from __future__ import annotations
 
+import copy
 import json
 import time
 from collections.abc import Sequence
@@ -61,6 +62,12 @@ BACKGROUND_STD = 3.0
 STEP_TOL = 1e-7
 #: Points closer than this (rad) to the antipode of the goal are rejected on spheres.
 ANTIPODE_MARGIN = 1e-6
+
+
+def _cap_norm(v: Array, limit: float) -> Array:
+    """The rows of ``v`` (shape ``(B, d)``) longer than ``limit`` scaled to that length; the others as they are."""
+    norm = np.sqrt(np.einsum("bi,bi->b", v, v))[:, None]
+    return np.where(norm > limit, v * (limit / np.maximum(norm, 1e-300)), v)
 
 
 def _sphere_factors(m: Manifold, ref: Array, x: Array) -> list[tuple[Sphere, Array, Array]]:
@@ -174,6 +181,10 @@ class SDSRM:
         The sampling time of the training data.
     train_time_ : float
         Wall time of pre-processing and fitting (s).
+    max_demo_speed_ : float or None
+        The fastest sample-to-sample speed of the demonstrations in the chart (units per
+        second), a reference for :meth:`start`'s ``max_speed``; ``None`` for :meth:`base_only`
+        models and models saved before it was recorded.
     """
 
     def __init__(
@@ -262,6 +273,8 @@ class SDSRM:
                 f"demonstrations; use at most {n_total}"
             )
         durations = [(len(c) - 1) * dt for c in coords]
+        # The fastest the teacher moved (chart units/s): a reference for speed limits (PoseSkill).
+        self.max_demo_speed_ = max(float(np.max(np.linalg.norm(np.diff(c, axis=0), axis=1))) for c in coords) / dt
         k = self.gain if self.gain is not None else float(np.log(1.0 / BASE_DECAY_AT_END) / np.mean(durations))
         self.gain_ = float(k)
         self.dt_ = float(dt)
@@ -338,6 +351,7 @@ class SDSRM:
         cov = np.block([[eye, eye], [eye, (1.0 + 1e-9) * eye]])
         model._set_mixture(np.ones(1), np.zeros((1, 2 * d)), cov[None])
         model.n_iter_, model.train_time_, model.reg_scores_ = 0, 0.0, {}
+        model.max_demo_speed_ = None  # no demonstrations
         return model
 
     def _with_background(self, weights: Array, means: Array, covariances: Array) -> tuple[Array, Array, Array]:
@@ -604,14 +618,21 @@ class SDSRM:
         decay = np.exp(-self.gain_ * dt)
         return self.from_chart(self.psi(decay * a) + decay * r)
 
-    def start(self, x0: ArrayLike, mode: Mode = "closed_loop", reanchor_tol: float | None = None) -> Reproduction:
+    def start(
+        self,
+        x0: ArrayLike,
+        mode: Mode = "closed_loop",
+        reanchor_tol: float | None = None,
+        max_speed: float | None = None,
+    ) -> Reproduction:
         """A stateful reproduction from ``x0`` (shape ``(*batch, *point_shape)``) for online use.
 
         ``reanchor_tol`` is the chart distance between a measured and the predicted point above
-        which the state is re-read from the measurement (see :meth:`Reproduction.step`).
+        which the state is re-read from the measurement; ``max_speed`` (chart units per second,
+        closed loop only) limits how fast the point moves (see :class:`Reproduction`).
         """
         self._check_fitted()
-        return Reproduction(self, x0, mode, reanchor_tol)
+        return Reproduction(self, x0, mode, reanchor_tol, max_speed)
 
     def rollout(self, x0: ArrayLike, n_steps: int, dt: float | None = None, mode: Mode = "closed_loop") -> Array:
         """Reproduce the skill from ``x0``.
@@ -679,6 +700,7 @@ class SDSRM:
             "dt_": self.dt_,
             "scale_": self.scale_,
             "reg_": self.reg_,
+            "max_demo_speed_": self.max_demo_speed_,
         }
         arrays = {
             "config": np.array(json.dumps(config)),
@@ -725,6 +747,7 @@ class SDSRM:
         model.dt_ = float(config["dt_"])
         model.scale_ = float(config["scale_"])
         model.reg_ = float(config["reg_"])
+        model.max_demo_speed_ = config.get("max_demo_speed_")  # absent in older files: no limit known
         model.goal_ = np.asarray(data[prefix + "goal_train"], dtype=float)
         model._set_mixture(
             np.asarray(data[prefix + "weights"], dtype=float),
@@ -750,6 +773,17 @@ class Reproduction:
     model : SDSRM
     x0 : array, shape (*batch, *point_shape)
     mode : {"closed_loop", "open_loop"}
+    reanchor_tol : float, optional
+        See :meth:`step`.
+    max_speed : float, optional
+        A speed limit (chart units per second; closed loop only). Far from every demonstration
+        the GMR map can be steep, and ``psi(a(t))`` can then move much faster than anything
+        demonstrated. With a limit, a step that would move the point further than
+        ``max_speed * dt`` moves it that far towards where it would go, and the residual ``r``
+        takes up the rest, as after a push: it decays at the base rate, so the motion still
+        converges to the goal (``a`` is untouched and ``|r|`` shrinks whenever the limit acts
+        against it). Where the limit does not act, the motion is exactly the unlimited one.
+        The reported velocity is capped at ``max_speed`` too.
 
     Attributes
     ----------
@@ -759,9 +793,21 @@ class Reproduction:
         ``d b / dt`` at the current point, in chart coordinates.
     """
 
-    def __init__(self, model: SDSRM, x0: ArrayLike, mode: Mode = "closed_loop", reanchor_tol: float | None = None) -> None:
+    def __init__(
+        self,
+        model: SDSRM,
+        x0: ArrayLike,
+        mode: Mode = "closed_loop",
+        reanchor_tol: float | None = None,
+        max_speed: float | None = None,
+    ) -> None:
         if mode not in ("closed_loop", "open_loop"):
             raise ValueError(f"mode must be 'closed_loop' or 'open_loop', got {mode!r}")
+        if max_speed is not None:
+            if not (np.isfinite(max_speed) and max_speed > 0.0):
+                raise ValueError(f"max_speed must be a positive number, got {max_speed!r}")
+            if mode != "closed_loop":
+                raise ValueError("max_speed needs mode='closed_loop' (the residual takes up what the limit holds back)")
         m = model.manifold
         x0 = np.asarray(x0, dtype=float)
         if x0.shape[x0.ndim - len(m.point_shape) :] != m.point_shape:
@@ -776,6 +822,7 @@ class Reproduction:
             raise ValueError(f"start {j} is not on {m!r} (deviation {viol.reshape(-1)[j]:.3g})")
         self.model = model
         self.mode: Mode = mode
+        self.max_speed = None if max_speed is None else float(max_speed)
         self.batch_shape = x0.shape[: x0.ndim - len(m.point_shape)]
         self.reanchor_tol = 1e-9 * model.scale_ if reanchor_tol is None else float(reanchor_tol)
         c0 = model._to_chart_checked(m.projection(x0), what="start").reshape(-1, m.dim)
@@ -791,6 +838,8 @@ class Reproduction:
 
     def _velocity(self, jac: Array) -> Array:
         v = -self.model.gain_ * (np.einsum("bij,bj->bi", jac, self.a) + self.r)
+        if self.max_speed is not None:
+            v = _cap_norm(v, self.max_speed)
         return v.reshape(*self.batch_shape, self.model.manifold.dim)
 
     def step(self, dt: float | None = None, measured: ArrayLike | None = None) -> Array:
@@ -819,7 +868,15 @@ class Reproduction:
             self.a = decay * self.a
             self.r = decay * self.r
             y, jac = model.psi_with_jacobian(self.a)
-            self.c = y + self.r
+            c_new = y + self.r
+            if self.max_speed is not None:
+                move = c_new - self.c
+                norm = np.sqrt(np.einsum("bi,bi->b", move, move))[:, None]
+                over = norm > self.max_speed * dt
+                if np.any(over):  # elsewhere the step stays exactly the unlimited one
+                    c_new = np.where(over, self.c + move * (self.max_speed * dt / np.maximum(norm, 1e-300)), c_new)
+                    self.r = np.where(over, c_new - y, self.r)
+            self.c = c_new
         else:
             y, jac = model.psi_with_jacobian(self.a)
             self.c = y + dt * np.einsum("bij,bj->bi", jac, -model.gain_ * self.a)
@@ -843,10 +900,17 @@ class Reproduction:
 
         The base state is known in closed form, ``a_l = exp(-k dt l) a_0``, so every sample is
         computed in one batched evaluation of ``psi``; the result equals ``n_steps - 1`` calls of
-        :meth:`step` (tested). It does not advance this object's state.
+        :meth:`step` (tested). With ``max_speed`` it is those calls. It does not advance this
+        object's state.
         """
         model = self.model
         m = model.manifold
+        if self.max_speed is not None:
+            # The limit depends on the path so far: step a copy of the state.
+            clone = copy.copy(self)
+            rows = [self.point] + [clone.step(dt) for _ in range(n_steps - 1)]
+            out = np.stack(rows, axis=len(self.batch_shape))
+            return out
         decay = np.exp(-model.gain_ * dt * np.arange(1, n_steps))[:, None, None]  # (n-1, 1, 1)
         if n_steps > 1:
             if self.mode == "closed_loop":

@@ -41,6 +41,12 @@ STILL_ANGLE_RAD = 1e-3
 #: the desired path with the moved rack fell from ~56 mm to ~6 mm at the same demo error;
 #: on LASA they cost accuracy, 0.023 -> 0.028, so they are not SDSRM's defaults).
 MOTION_OPTIONS: dict[str, float] = {"gate_floor": 0.003, "background_weight": 0.0}
+#: The desired pose never moves faster than this many times the fastest demonstration (per
+#: system, chart speed). Far from every demonstration the GMR map can be steep: from 60 starts
+#: 30 cm beside the simulated stacking demos (fastest 0.21 m/s), 8 desired paths peaked above
+#: 3x that, up to 2.9 m/s, while the median peak, 0.30 m/s, stays below the limit and is not
+#: touched (``sdsrm-sim far-starts`` measures this).
+SPEED_LIMIT_FACTOR = 2.0
 
 
 @dataclass(frozen=True)
@@ -89,6 +95,9 @@ class PoseSkill:
     motion_options : dict, optional
         Extra :class:`sdsrm.SDSRM` options of the position and orientation systems; default
         :data:`MOTION_OPTIONS`.
+    speed_limit_factor : float or None
+        The reproduction's position and orientation never move faster than this many times
+        their fastest demonstration (:data:`SPEED_LIMIT_FACTOR`); ``None``: no limit.
     """
 
     def __init__(
@@ -102,7 +111,10 @@ class PoseSkill:
         gain: float | None = None,
         seed: int = 0,
         motion_options: dict[str, float] | None = None,
+        speed_limit_factor: float | None = SPEED_LIMIT_FACTOR,
     ) -> None:
+        if speed_limit_factor is not None and not (np.isfinite(speed_limit_factor) and speed_limit_factor > 0):
+            raise ValueError(f"speed_limit_factor must be a positive number or None, got {speed_limit_factor}")
         for name, value in (("k_p_goal", k_p_goal), ("k_o_goal", k_o_goal)):
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive number, got {value}")
@@ -114,6 +126,7 @@ class PoseSkill:
         self.gain = gain
         self.seed = int(seed)
         self.motion_options = dict(MOTION_OPTIONS if motion_options is None else motion_options)
+        self.speed_limit_factor = None if speed_limit_factor is None else float(speed_limit_factor)
 
     # ----------------------------------------------------------------------------- fit
     def fit(self, positions: list[ArrayLike], orientations: list[ArrayLike], dt: float) -> PoseSkill:
@@ -203,6 +216,12 @@ class PoseSkill:
         self.default_start_ = (pos[0][0].copy(), ori[0][0].copy())
         return self
 
+    def _speed_limit(self, model: SDSRM) -> float | None:
+        """The chart speed limit of a motion system, or ``None`` (no factor, or a still system)."""
+        if self.speed_limit_factor is None or not model.max_demo_speed_:
+            return None
+        return self.speed_limit_factor * model.max_demo_speed_
+
     def _fit_stiffness(self, profile: Array, goal: Array, dt: float) -> SDSRM:
         spd = SPD(3)
         if float(spd.dist(profile[0], goal)) < 1e-9:
@@ -276,6 +295,7 @@ class PoseSkill:
             "gain": self.gain,
             "seed": self.seed,
             "motion_options": self.motion_options,
+            "speed_limit_factor": self.speed_limit_factor,
             "dt_": self.dt_,
             "fit_report": self.fit_report,
         }
@@ -305,6 +325,8 @@ class PoseSkill:
             gain=meta["gain"],
             seed=meta["seed"],
             motion_options=meta["motion_options"],
+            # Skills saved before the limit existed ran without one.
+            speed_limit_factor=meta.get("speed_limit_factor"),
         )
         for part in cls._PARTS:
             setattr(skill, part, SDSRM.from_arrays(files, source=str(path), prefix=part + "/"))
@@ -329,8 +351,8 @@ class PoseReproduction:
         self.skill = skill
         tol_p = REANCHOR_DISTANCE_M
         tol_q = REANCHOR_ANGLE_RAD / 2.0  # chart coordinates of quaternions are half angles
-        self._pos: Reproduction = skill.position_model.start(p0, reanchor_tol=tol_p)
-        self._ori: Reproduction = skill.orientation_model.start(q0, reanchor_tol=tol_q)
+        self._pos: Reproduction = skill.position_model.start(p0, reanchor_tol=tol_p, max_speed=skill._speed_limit(skill.position_model))
+        self._ori: Reproduction = skill.orientation_model.start(q0, reanchor_tol=tol_q, max_speed=skill._speed_limit(skill.orientation_model))
         kp0 = skill.stiffness_profile_p_[0]
         ko0 = skill.stiffness_profile_o_[0]
         self._kp: Reproduction = skill.stiffness_p_model.start(kp0)

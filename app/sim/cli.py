@@ -5,6 +5,9 @@
 ``sdsrm-sim stack [--plots DIR] [--json FILE] [--duration S] [--skill-rate HZ] [--seed N] [--runs ...]``
     the bottle-stacking experiment (see :mod:`app.sim.experiment`): a table of the per-run figures
     with the targets and PASS/FAIL; exit status 1 if a target is missed.
+``sdsrm-sim far-starts [--offset M] [--starts N] [--seed N]``
+    peak speeds of the desired paths from starts beside the demonstrations, with and without
+    the skill's speed limit (see :mod:`app.sim.far_starts`).
 """
 
 from __future__ import annotations
@@ -74,15 +77,32 @@ def _stack(argv: Sequence[str]) -> int:
     return 0 if all(all(v.values()) for v in results.passed().values()) else 1
 
 
+def _far_starts(argv: Sequence[str]) -> int:
+    from .far_starts import format_far_starts, measure_far_starts
+
+    parser = argparse.ArgumentParser(prog="sdsrm-sim far-starts", description="Desired paths from starts beside the demonstrations.")
+    parser.add_argument("--offset", type=float, default=0.3, metavar="M", help="distance of the starts from the demos' starts (default 0.3 m)")
+    parser.add_argument("--starts", type=int, default=60, metavar="N", help="number of starts (default 60)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the demos, the GMMs and the start directions")
+    args = parser.parse_args(list(argv))
+    if not (args.offset >= 0 and args.starts >= 1):
+        parser.error("--offset must be >= 0 and --starts >= 1")
+    demo_speed, rows = measure_far_starts(args.offset, args.starts, args.seed)
+    print(format_far_starts(args.offset, demo_speed, rows))
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Entry point of ``sdsrm-sim``."""
     parser = argparse.ArgumentParser(prog="sdsrm-sim", description="Headless checks of the simulated Panda.")
-    parser.add_argument("command", choices=["info", "bench", "stack"])
+    parser.add_argument("command", choices=["info", "bench", "stack", "far-starts"])
     args, rest = parser.parse_known_args(argv)
     if args.command == "info":
         _info()
     elif args.command == "stack":
         sys.exit(_stack(rest))
+    elif args.command == "far-starts":
+        sys.exit(_far_starts(rest))
     else:
         from .bench import main as bench_main
 

@@ -305,3 +305,53 @@ def test_product_input_is_checked_per_factor_and_made_continuous() -> None:
     a = SDSRM(m, 8).fit(demos, DT)
     b = SDSRM(m, 8).fit([demos[0], demos[1], flipped, demos[3]], DT)
     assert np.allclose(a.rollout(demos[0][0], 50), b.rollout(demos[0][0], 50))
+
+
+def test_speed_limit_holds_and_the_motion_still_converges(manifold: Manifold) -> None:
+    model, demos = _fit(manifold)
+    assert model.max_demo_speed_ == pytest.approx(
+        max(np.max(np.linalg.norm(np.diff(model.to_chart(d), axis=0), axis=1)) for d in demos) / DT, rel=1e-6
+    )
+    starts = np.concatenate([np.stack([d[0] for d in demos]), random_points(manifold, model.goal, 6, seed=3, max_dist=far_distance(manifold))])
+    limit = 0.3 * model.max_demo_speed_  # tight: acts on every path
+    rep = model.start(starts, max_speed=limit)
+    chart = [model.to_chart(starts)]
+    for _ in range(1500):
+        rep.step()
+        chart.append(model.to_chart(rep.point))
+        assert np.all(np.linalg.norm(rep.velocity, axis=-1) <= limit * (1 + 1e-12))
+    chart = np.stack(chart)
+    steps = np.linalg.norm(np.diff(chart, axis=0), axis=-1)
+    assert steps.max() <= limit * DT * (1 + 1e-6)
+    assert steps.max() >= 0.99 * limit * DT  # the limit did act
+    assert np.all(np.linalg.norm(chart[-1], axis=-1) < 1e-4 * np.linalg.norm(chart[0], axis=-1))
+    path = model.start(starts, max_speed=limit).run(40, DT)
+    _assert_on_manifold(manifold, path)
+    assert np.allclose(model.to_chart(path[:, -1]), chart[39], atol=1e-12)  # run() is the steps
+    # A limit that never acts changes nothing: the same steps to the bit, the rollout to round-off.
+    loose = model.start(starts, max_speed=1e6 * model.max_demo_speed_).run(60, DT)
+    free = model.start(starts)
+    stepped = np.stack([starts] + [free.step() for _ in range(59)], axis=1)
+    assert np.array_equal(loose, stepped)
+    assert np.allclose(loose, model.rollout(starts, 60), atol=1e-12)
+
+
+def test_speed_limit_bad_values() -> None:
+    model, demos = _fit(Euclidean(3))
+    for bad in (0.0, -1.0, np.nan, np.inf):
+        with pytest.raises(ValueError, match="max_speed must be a positive number"):
+            model.start(demos[0][0], max_speed=bad)
+    with pytest.raises(ValueError, match="max_speed needs mode='closed_loop'"):
+        model.start(demos[0][0], mode="open_loop", max_speed=1.0)
+
+
+def test_max_demo_speed_is_saved_and_older_files_load(tmp_path: Path) -> None:
+    model, _ = _fit(Euclidean(3))
+    arrays = model.to_arrays()
+    assert SDSRM.from_arrays(arrays).max_demo_speed_ == model.max_demo_speed_
+    import json
+
+    config = json.loads(str(arrays["config"]))
+    del config["max_demo_speed_"]  # as written before the field existed
+    arrays["config"] = np.array(json.dumps(config))
+    assert SDSRM.from_arrays(arrays).max_demo_speed_ is None

@@ -157,3 +157,23 @@ def test_base_only_model_is_the_base_ds() -> None:
     c = model.to_chart(path)
     assert np.allclose(c, c[0] * np.exp(-2.0 * 0.01 * np.arange(101))[:, None], atol=1e-12)
     assert np.all(np.linalg.eigvalsh(path) > 0)
+
+
+def test_pose_skill_speed_limit_is_saved_and_old_files_have_none(tmp_path: Path) -> None:
+    ps, qs = pose_demos()
+    skill = PoseSkill(n_components=6).fit(ps, qs, dt=0.02)
+    assert skill.speed_limit_factor == 2.0
+    speed_p = skill.position_model.max_demo_speed_
+    assert speed_p == pytest.approx(max(np.max(np.linalg.norm(np.diff(p, axis=0), axis=1)) for p in ps) / 0.02)
+    # A start far beside the demonstrations: the desired pose never outruns 2x the fastest demo.
+    poses = skill.rollout(ps[0][0] + np.array([0.0, 0.5, -0.3]), qs[0][0], 800)
+    p = np.array([d.p for d in poses])
+    assert np.max(np.linalg.norm(np.diff(p, axis=0), axis=1)) / 0.02 <= 2.0 * speed_p * (1 + 1e-9)
+    assert np.max(np.linalg.norm([d.v for d in poses], axis=1)) <= 2.0 * speed_p * (1 + 1e-9)
+    assert np.linalg.norm(p[-1] - GOAL_P) < 1e-3
+    path = tmp_path / "skill.npz"
+    skill.save(path)
+    assert PoseSkill.load(path).speed_limit_factor == 2.0
+    with pytest.raises(ValueError, match="speed_limit_factor"):
+        PoseSkill(speed_limit_factor=0.0)
+    assert PoseSkill(speed_limit_factor=None).speed_limit_factor is None
