@@ -381,7 +381,9 @@ class PoseReproduction:
 
         ``measured_p`` / ``measured_q``: the robot's actual pose. Further than 2 cm / 0.05 rad from
         the desired pose (a push, or a blocked robot), the motion continues from where the robot
-        is (closed loop); closer, the plan runs on and the impedance controller tracks it.
+        is (closed loop); closer, the plan runs on and the impedance controller tracks it. The
+        desired position and orientation move at most ``speed_limit_factor`` times as fast as
+        the fastest demonstration (see :class:`sdsrm.model.Reproduction`, ``max_speed``).
         """
         dt = self.skill.dt_ if dt is None else float(dt)
         p = self._pos.step(dt, measured=measured_p)
