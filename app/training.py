@@ -109,7 +109,8 @@ class TrainingJob:
         ``factory(n_components=..., k_p_goal=..., k_o_goal=..., gain=..., seed=...)`` returning an
         object with the ``PoseSkill`` interface; tests pass a fake.
     on_done : callable, optional
-        Called with the job from the worker thread when it ends (either state).
+        Called with the job from the worker thread when it ends (either state), before
+        :meth:`wait` returns.
 
     Attributes
     ----------
@@ -208,12 +209,13 @@ class TrainingJob:
             self.message = f"Training failed: {exc}"
         finally:
             self.finished_at = time.perf_counter()
-            self._done.set()
+            # The callback first: whoever waits for the job then sees its owner updated too.
             if self._on_done is not None:
                 try:
                     self._on_done(self)
                 except Exception:  # noqa: BLE001
                     traceback.print_exc()
+            self._done.set()
 
 
 def format_report(report: dict[str, Any]) -> str:

@@ -41,6 +41,22 @@ def test_job_runs_in_background():
     assert "mm" in job.message and "s" in job.message
 
 
+def test_wait_returns_after_the_callback_has_run():
+    # The session applies the trained skill in the callback; a waiter must see it applied.
+    import time
+
+    seen = []
+
+    def slow_callback(job):
+        time.sleep(0.3)
+        seen.append(job.status)
+
+    job = TrainingJob([demo()], n_components=4, skill_factory=lambda **p: FakeSkill(**p), on_done=slow_callback)
+    job.start()
+    assert job.wait(5)
+    assert seen == ["done"] and job.finished
+
+
 def test_job_failure_is_caught():
     job = TrainingJob([demo()], skill_factory=lambda **p: FakeSkill(fail=True)).run()
     assert job.status == "failed" and "something is wrong" in job.message and job.skill is None
