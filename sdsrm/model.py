@@ -781,8 +781,9 @@ class Reproduction:
         demonstrated. With a limit, a step that would move the point further than
         ``max_speed * dt`` moves it that far towards where it would go, and the residual ``r``
         takes up the rest, as after a push: it decays at the base rate, so the motion still
-        converges to the goal (``a`` is untouched and ``|r|`` shrinks whenever the limit acts
-        against it). Where the limit does not act, the motion is exactly the unlimited one.
+        converges to the goal (``a`` is untouched; once ``psi(a)`` changes slowly, the cap can
+        only slow the decay of ``r`` down to ``max_speed``). Where the limit does not act, the
+        motion is exactly the unlimited one.
         The reported velocity is capped at ``max_speed`` too.
 
     Attributes
