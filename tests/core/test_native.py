@@ -6,6 +6,8 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sdsrm import native
 from sdsrm.gmr import GMR
@@ -67,6 +69,23 @@ def test_gmr_prediction_and_jacobian_match_numpy(k: int, d_in: int, d_out: int, 
     p_ref, p_fast = both(lambda: gmr.predict(x))
     np.testing.assert_allclose(p_fast, y_fast, rtol=0, atol=0)  # same kernel with and without J
     np.testing.assert_allclose(p_fast, p_ref, rtol=1e-11, atol=1e-11)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    k=st.integers(1, 12),
+    d_in=st.integers(1, 6),
+    d_out=st.integers(1, 6),
+    spread=st.floats(0.1, 50.0),
+)
+def test_gmr_kernel_matches_numpy_on_random_mixtures(seed: int, k: int, d_in: int, d_out: int, spread: float) -> None:
+    rng = np.random.default_rng(seed)
+    gmr = _random_gmr(rng, k, d_in, d_out)
+    x = spread * rng.normal(size=(8, d_in))
+    (y_ref, j_ref), (y_fast, j_fast) = both(lambda: gmr.predict_with_jacobian(x))
+    np.testing.assert_allclose(y_fast, y_ref, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(j_fast, j_ref, rtol=1e-8, atol=1e-8 * (1.0 + np.abs(j_ref).max()))
 
 
 def test_gmr_handles_empty_and_single_points_and_nan() -> None:
