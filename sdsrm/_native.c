@@ -20,17 +20,23 @@
 
 typedef struct {
     Py_ssize_t K, di, dout;
+    double nu; /* degrees of freedom of t gates; 0: Gaussian gates */
     const double *log_w, *mu, *prec, *gain, *off;
     /* workspace: log_h/h (K), pd (K*di), yk (K*do), mean_pd (di) */
     double *h, *pd, *yk, *mean_pd;
 } Mixture;
 
 static int mixture_init(Mixture *m, const double *packed, Py_ssize_t n_packed, Py_ssize_t K, Py_ssize_t di,
-                        Py_ssize_t dout) {
+                        Py_ssize_t dout, double nu) {
     if (K < 1 || di < 1 || dout < 1) {
         PyErr_SetString(PyExc_ValueError, "K, d_in and d_out must be positive");
         return -1;
     }
+    if (!(nu >= 0.0) || isinf(nu)) {
+        PyErr_SetString(PyExc_ValueError, "nu must be 0 (Gaussian gates) or a positive finite number");
+        return -1;
+    }
+    m->nu = nu;
     Py_ssize_t need = K * (1 + di + di * di + dout * di + dout);
     if (n_packed != need) {
         PyErr_Format(PyExc_ValueError, "packed mixture has %zd values; expected %zd for K=%zd, d_in=%zd, d_out=%zd",
@@ -78,7 +84,14 @@ static void gmr_point(Mixture *m, const double *x, double *y, double *jac) {
             for (Py_ssize_t j = 0; j < di; j++) s += A[i * di + j] * x[j];
             yk[i] = s;
         }
-        m->h[k] = m->log_w[k] - 0.5 * quad;
+        if (m->nu > 0.0) {
+            /* t gates: -log gate = (nu + d)/2 log(1 + q/nu); its gradient weights P (x - mu) */
+            const double w = (m->nu + (double)di) / (m->nu + quad);
+            for (Py_ssize_t i = 0; i < di; i++) pd[i] *= w;
+            m->h[k] = m->log_w[k] - 0.5 * (m->nu + (double)di) * log1p(quad / m->nu);
+        } else {
+            m->h[k] = m->log_w[k] - 0.5 * quad;
+        }
         if (m->h[k] > max_log) max_log = m->h[k];
     }
     double total = 0.0;
@@ -211,20 +224,22 @@ static int check_size(const Py_buffer *buf, Py_ssize_t n, const char *name) {
 }
 
 PyDoc_STRVAR(gmr_predict_doc,
-             "gmr_predict(packed, K, d_in, d_out, x, y, jac)\n\n"
+             "gmr_predict(packed, K, d_in, d_out, nu, x, y, jac)\n\n"
              "GMR mean of the B points x (B, d_in) into y (B, d_out); if jac is not None, the Jacobian\n"
-             "into jac (B, d_out, d_in). All float64, C-contiguous; y and jac are written.");
+             "into jac (B, d_out, d_in). nu: degrees of freedom of t gates, 0 for Gaussian gates.\n"
+             "All float64, C-contiguous; y and jac are written.");
 
 static PyObject *gmr_predict(PyObject *self, PyObject *args) {
     Py_buffer packed, x, y, jac = {0};
     Py_ssize_t K, di, dout;
+    double nu;
     PyObject *jac_obj;
-    if (!PyArg_ParseTuple(args, "y*nnny*w*O", &packed, &K, &di, &dout, &x, &y, &jac_obj)) return NULL;
+    if (!PyArg_ParseTuple(args, "y*nnndy*w*O", &packed, &K, &di, &dout, &nu, &x, &y, &jac_obj)) return NULL;
     PyObject *result = NULL;
     Mixture m = {0};
     int have_jac = jac_obj != Py_None;
     if (have_jac && PyObject_GetBuffer(jac_obj, &jac, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) != 0) goto done;
-    if (mixture_init(&m, (const double *)packed.buf, packed.len / (Py_ssize_t)sizeof(double), K, di, dout) != 0) goto done;
+    if (mixture_init(&m, (const double *)packed.buf, packed.len / (Py_ssize_t)sizeof(double), K, di, dout, nu) != 0) goto done;
     Py_ssize_t B = x.len / (Py_ssize_t)sizeof(double) / di;
     if (check_size(&x, B * di, "x") || check_size(&y, B * dout, "y") || (have_jac && check_size(&jac, B * dout * di, "jac")))
         goto done;
@@ -243,7 +258,7 @@ done:
 }
 
 PyDoc_STRVAR(newton_doc,
-             "newton(packed, K, d, target, a, prior, max_iter, mu, tol, step_tol, res, jac)\n\n"
+             "newton(packed, K, d, nu, target, a, prior, max_iter, mu, tol, step_tol, res, jac)\n\n"
              "SDSRM._newton for B points: a (B, d) holds the starts and receives the solutions; res\n"
              "(B, d) receives G(a) - target and jac (B, d, d) the Jacobian at a.");
 
@@ -251,14 +266,14 @@ static PyObject *newton(PyObject *self, PyObject *args) {
     Py_buffer packed, target, a, prior, res, jac;
     Py_ssize_t K, d;
     long max_iter;
-    double mu, tol, step_tol;
-    if (!PyArg_ParseTuple(args, "y*nny*w*y*ldddw*w*", &packed, &K, &d, &target, &a, &prior, &max_iter, &mu, &tol,
+    double nu, mu, tol, step_tol;
+    if (!PyArg_ParseTuple(args, "y*nndy*w*y*ldddw*w*", &packed, &K, &d, &nu, &target, &a, &prior, &max_iter, &mu, &tol,
                           &step_tol, &res, &jac))
         return NULL;
     PyObject *result = NULL;
     Mixture m = {0};
     double *work = NULL;
-    if (mixture_init(&m, (const double *)packed.buf, packed.len / (Py_ssize_t)sizeof(double), K, d, d) != 0) goto done;
+    if (mixture_init(&m, (const double *)packed.buf, packed.len / (Py_ssize_t)sizeof(double), K, d, d, nu) != 0) goto done;
     Py_ssize_t B = a.len / (Py_ssize_t)sizeof(double) / d;
     if (check_size(&a, B * d, "a") || check_size(&target, B * d, "target") || check_size(&prior, B * d, "prior") ||
         check_size(&res, B * d, "res") || check_size(&jac, B * d * d, "jac"))

@@ -12,6 +12,13 @@ only, except along each component's main axis (the gains ``A_k`` keep ``Sigma^xx
 Jacobian formula holds with the gates' ``P_k``). Components fitted to demonstrations are thin
 across them; without the floor, a point beside the data is claimed by whichever component is
 thinnest there, and the map jumps between them.
+
+``gate_dof = nu`` gives the gates Student-t tails: ``h_k ∝ pi_k |S_k|^-1/2 (1 + q_k/nu)^-(nu+d)/2``
+with ``q_k = (x - mu^x_k)^T P_k (x - mu^x_k)``, instead of ``exp(-q_k/2)`` (the limit
+``nu -> inf``). Gaussian gates harden quadratically with the distance from the data, so along a
+path away from it the map switches abruptly between components' linear extrapolations; t gates
+change only logarithmically there. Near the data they are the Gaussian ones for large ``nu``.
+The Jacobian formula holds with ``P_k (x - mu^x_k)`` weighted by ``(nu + d) / (nu + q_k)``.
 """
 
 from __future__ import annotations
@@ -27,6 +34,15 @@ from .gmm import Array, GaussianMixture
 _LOG_2PI = float(np.log(2.0 * np.pi))
 
 
+def checked_gate_dof(gate_dof: float | None) -> float | None:
+    """``gate_dof`` as a float, or ``None`` (Gaussian gates); ``ValueError`` unless positive and finite."""
+    if gate_dof is None:
+        return None
+    if not (isinstance(gate_dof, (int, float, np.number)) and np.isfinite(gate_dof) and gate_dof > 0.0):
+        raise ValueError(f"gate_dof must be a positive number or None (Gaussian gates), got {gate_dof!r}")
+    return float(gate_dof)
+
+
 class GMR:
     """Regression from a subset of a GMM's dimensions to another subset.
 
@@ -39,10 +55,15 @@ class GMR:
     """
 
     def __init__(
-        self, gmm: GaussianMixture, in_dims: Sequence[int], out_dims: Sequence[int], gate_floor: float = 0.0
+        self,
+        gmm: GaussianMixture,
+        in_dims: Sequence[int],
+        out_dims: Sequence[int],
+        gate_floor: float = 0.0,
+        gate_dof: float | None = None,
     ) -> None:
         gmm._check_fitted()
-        self._setup(gmm.weights_, gmm.means_, gmm.covariances_, in_dims, out_dims, gate_floor)
+        self._setup(gmm.weights_, gmm.means_, gmm.covariances_, in_dims, out_dims, gate_floor, gate_dof)
 
     @classmethod
     def from_parameters(
@@ -53,10 +74,11 @@ class GMR:
         in_dims: Sequence[int],
         out_dims: Sequence[int],
         gate_floor: float = 0.0,
+        gate_dof: float | None = None,
     ) -> GMR:
         """Build a regressor from mixture parameters (``(K,)``, ``(K, D)``, ``(K, D, D)``)."""
         self = cls.__new__(cls)
-        self._setup(weights, means, covariances, in_dims, out_dims, gate_floor)
+        self._setup(weights, means, covariances, in_dims, out_dims, gate_floor, gate_dof)
         return self
 
     def _setup(
@@ -67,7 +89,10 @@ class GMR:
         in_dims: Sequence[int],
         out_dims: Sequence[int],
         gate_floor: float = 0.0,
+        gate_dof: float | None = None,
     ) -> None:
+        #: Degrees of freedom of the t gates; ``None``: Gaussian gates.
+        self.gate_dof = checked_gate_dof(gate_dof)
         w = np.asarray(weights, dtype=float)
         mu = np.asarray(means, dtype=float)
         cov = np.asarray(covariances, dtype=float)
@@ -113,17 +138,25 @@ class GMR:
         y = np.empty((flat.shape[0], self.d_out))
         jac = np.empty((flat.shape[0], self.d_out, self.d_in)) if with_jacobian else None
         k = self.log_weights.shape[0]
-        kernels.gmr_predict(self.packed, k, self.d_in, self.d_out, np.ascontiguousarray(flat, dtype=float), y, jac)
+        nu = 0.0 if self.gate_dof is None else self.gate_dof  # 0: Gaussian gates, in the kernel's terms
+        kernels.gmr_predict(self.packed, k, self.d_in, self.d_out, nu, np.ascontiguousarray(flat, dtype=float), y, jac)
         return y, jac
 
     def _terms(self, x: Array) -> tuple[Array, Array, Array]:
-        """Responsibilities ``h (B, K)``, ``P_k (x - mu_k)`` ``(B, K, d_in)`` and ``yhat_k (B, K, d_out)``."""
+        """Responsibilities ``h (B, K)``, the gradients of ``-log`` of the gates ``(B, K, d_in)``
+        (``P_k (x - mu_k)`` for Gaussian gates) and ``yhat_k (B, K, d_out)``."""
         k = self.log_weights.shape[0]
         lin = (x @ self._stack.T).reshape(x.shape[0], k, self.d_in + self.d_out)
         pd = lin[:, :, : self.d_in] - self._p_mu[None]
         yk = lin[:, :, self.d_in :] + self.offsets[None]
         diff = x[:, None, :] - self.mu_in[None]
-        log_h = self.log_weights[None] - 0.5 * np.einsum("bki,bki->bk", diff, pd)
+        quad = np.einsum("bki,bki->bk", diff, pd)
+        if self.gate_dof is None:
+            log_h = self.log_weights[None] - 0.5 * quad
+        else:
+            nu = self.gate_dof
+            log_h = self.log_weights[None] - 0.5 * (nu + self.d_in) * np.log1p(quad / nu)
+            pd = pd * ((nu + self.d_in) / (nu + quad))[:, :, None]
         log_h -= np.max(log_h, axis=1, keepdims=True)
         h = np.exp(log_h)
         h /= np.sum(h, axis=1, keepdims=True)

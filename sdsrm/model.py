@@ -41,7 +41,7 @@ from numpy.typing import ArrayLike
 
 from . import native
 from .gmm import GaussianMixture
-from .gmr import GMR
+from .gmr import GMR, checked_gate_dof
 from .manifolds import SPD, Euclidean, Manifold, Product, Sphere, UnitQuaternion
 from .manifolds.base import Array
 from .preprocess import DemoError, align_to_goal, consistent_quaternions, validate_demos
@@ -167,6 +167,10 @@ class SDSRM:
     gate_floor : float
         Floor (standardised units) of the GMR gates' variances across each component's main
         axis (:class:`sdsrm.gmr.GMR`): smoother between and beside demonstrations.
+    gate_dof : float, optional
+        Degrees of freedom of Student-t gates in the GMR of ``psi`` (:class:`sdsrm.gmr.GMR`);
+        default ``None``, the Gaussian gates of the paper. Heavy-tailed gates keep the map
+        smooth far from the demonstrations (used by :class:`sdsrm.skill.PoseSkill`).
     inverse_prior : float
         Weight ``mu`` of the prior in the Newton inverse (see :meth:`psi_inverse`); 0 is the
         exact inverse.
@@ -204,6 +208,7 @@ class SDSRM:
         identity_reg: float = 1e-6,
         background_weight: float = 1e-4,
         gate_floor: float = 0.0,
+        gate_dof: float | None = None,
     ) -> None:
         if not isinstance(manifold, Manifold):
             raise TypeError(f"manifold must be an sdsrm.manifolds.Manifold, got {type(manifold).__name__}")
@@ -232,6 +237,7 @@ class SDSRM:
         self.identity_reg = float(identity_reg)
         self.background_weight = float(background_weight)
         self.gate_floor = float(gate_floor)
+        self.gate_dof = checked_gate_dof(gate_dof)
 
     # ------------------------------------------------------------------------ fitting
     def fit(self, demos: Sequence[ArrayLike], dt: float, goal: ArrayLike | None = None) -> SDSRM:
@@ -368,7 +374,9 @@ class SDSRM:
     def _set_mixture(self, weights: Array, means: Array, covariances: Array) -> None:
         d = self.manifold.dim
         self.weights_, self.means_, self.covariances_ = weights, means, covariances
-        self._forward = GMR.from_parameters(weights, means, covariances, range(d), range(d, 2 * d), self.gate_floor)
+        self._forward = GMR.from_parameters(
+            weights, means, covariances, range(d), range(d, 2 * d), self.gate_floor, self.gate_dof
+        )
         self._backward = GMR.from_parameters(weights, means, covariances, range(d, 2 * d), range(d))
         zero = np.zeros(d)
         self._forward_offset = self._forward.predict(zero)
@@ -542,7 +550,8 @@ class SDSRM:
             res = np.empty_like(a)
             jac = np.empty((a.shape[0], a.shape[1], a.shape[1]))
             kernels.newton(
-                fwd.packed, fwd.log_weights.shape[0], a.shape[1], np.ascontiguousarray(target, dtype=float), a,
+                fwd.packed, fwd.log_weights.shape[0], a.shape[1], 0.0 if fwd.gate_dof is None else fwd.gate_dof,
+                np.ascontiguousarray(target, dtype=float), a,
                 np.ascontiguousarray(prior, dtype=float), int(max_iter), float(mu), INVERSE_TOL, STEP_TOL, res, jac,
             )
             return a, res, jac
@@ -696,6 +705,7 @@ class SDSRM:
             "identity_reg": self.identity_reg,
             "background_weight": self.background_weight,
             "gate_floor": self.gate_floor,
+            "gate_dof": self.gate_dof,
             "gain_": self.gain_,
             "dt_": self.dt_,
             "scale_": self.scale_,
@@ -742,6 +752,7 @@ class SDSRM:
             identity_reg=config["identity_reg"],
             background_weight=config["background_weight"],
             gate_floor=config["gate_floor"],
+            gate_dof=config.get("gate_dof"),  # absent in older files: Gaussian gates
         )
         model.gain_ = float(config["gain_"])
         model.dt_ = float(config["dt_"])

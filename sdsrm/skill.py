@@ -35,17 +35,19 @@ REANCHOR_ANGLE_RAD = 0.05
 #: Demonstrations that never leave their end by more than this hold that system still.
 STILL_DISTANCE_M = 1e-4
 STILL_ANGLE_RAD = 1e-3
-#: SDSRM options of the position and orientation systems. A robot's goal is moved, so starts
-#: beside the demonstrations matter more than on a benchmark: floored gates and no background
-#: component keep the path smooth there (on the simulated stacking demos, the largest step of
-#: the desired path with the moved rack fell from ~56 mm to ~6 mm at the same demo error;
-#: on LASA they cost accuracy, 0.023 -> 0.028, so they are not SDSRM's defaults).
-MOTION_OPTIONS: dict[str, float] = {"gate_floor": 0.003, "background_weight": 0.0}
+#: SDSRM options of the position and orientation systems. A robot's goal is moved and its start
+#: can be anywhere, so starts beside the demonstrations matter more than on a benchmark: floored
+#: gates with Student-t tails and no background component keep the path smooth there. Measured
+#: by ``sdsrm-sim far-starts`` on the simulated stacking demos, at the same demo error (11 mm):
+#: the fastest desired speed from 60 starts 30 cm beside the demos falls from 4.2 m/s (SDSRM's
+#: defaults) to 2.9 m/s (floored gates, no background) and 0.42 m/s (and t gates), against
+#: 0.21 m/s demonstrated; the largest step with the moved rack from 58 to 5.5 and 4.7 mm. On
+#: LASA the floor costs accuracy (0.023 -> 0.028), so these are not SDSRM's defaults.
+MOTION_OPTIONS: dict[str, float] = {"gate_floor": 0.003, "background_weight": 0.0, "gate_dof": 30.0}
 #: The desired pose never moves faster than this many times the fastest demonstration (per
-#: system, chart speed). Far from every demonstration the GMR map can be steep: from 60 starts
-#: 30 cm beside the simulated stacking demos (fastest 0.21 m/s), 8 desired paths peaked above
-#: 3x that, up to 2.9 m/s, while the median peak, 0.30 m/s, stays below the limit and is not
-#: touched (``sdsrm-sim far-starts`` measures this).
+#: system, chart speed): a safety net for wherever the map is still steep. With
+#: :data:`MOTION_OPTIONS` the 60 starts of ``sdsrm-sim far-starts`` stay under it (0.42 m/s
+#: against a limit of 0.43 m/s); with Gaussian gates 8 of them would reach 2.9 m/s.
 SPEED_LIMIT_FACTOR = 2.0
 
 

@@ -36,14 +36,15 @@ def test_em_rejects_bad_input() -> None:
         GaussianMixture(1).fit(np.array([[0.0, np.nan], [1.0, 1.0]]))
 
 
+@pytest.mark.parametrize("gate_dof", [None, 2.0, 30.0])
 @pytest.mark.parametrize("gate_floor", [0.0, 0.05])
 @pytest.mark.parametrize("d_in", [1, 2, 3])
-def test_gmr_jacobian_matches_finite_differences(d_in: int, gate_floor: float) -> None:
+def test_gmr_jacobian_matches_finite_differences(d_in: int, gate_floor: float, gate_dof: float | None) -> None:
     x = _data(400, seed=d_in)
     gmm = GaussianMixture(7, seed=1).fit(x)
     dims_in = list(range(d_in))
     dims_out = list(range(d_in, 4))
-    reg = GMR(gmm, dims_in, dims_out, gate_floor=gate_floor)
+    reg = GMR(gmm, dims_in, dims_out, gate_floor=gate_floor, gate_dof=gate_dof)
     rng = np.random.default_rng(5)
     pts = rng.uniform(-2.5, 2.5, size=(20, d_in))
     y, jac = reg.predict_with_jacobian(pts)
@@ -63,3 +64,23 @@ def test_gmr_predicts_the_conditional_mean_of_one_gaussian() -> None:
     # E[y | x] = mu_y + S_yx / S_xx (x - mu_x)
     assert np.allclose(reg.predict(np.array([[3.0]])), -1.0 + 0.3 * 2.0, atol=0.05)
     assert reg.predict(np.zeros((2, 5, 1))).shape == (2, 5, 1)
+
+
+def test_t_gates_stay_soft_far_from_the_data_where_gaussian_gates_harden() -> None:
+    gmm = GaussianMixture(2, seed=0).fit(_data(400, seed=1))
+    ray = np.array([0.6, -0.8])[None, :]
+    for dof, soft in ((None, False), (5.0, True)):
+        reg = GMR(gmm, [0, 1], [2, 3], gate_dof=dof)
+        h_far = reg._terms(1e2 * ray)[0][0]
+        h_farther = reg._terms(1e4 * ray)[0][0]
+        if soft:  # a finite, non-degenerate limit along the ray
+            assert 0.01 < h_far.min() and np.allclose(h_far, h_farther, atol=0.02)
+        else:  # one component takes all
+            assert h_farther.max() > 1.0 - 1e-12
+
+
+def test_gate_dof_must_be_positive() -> None:
+    gmm = GaussianMixture(2, seed=0).fit(_data(100, seed=1))
+    for bad in (0.0, -1.0, np.inf, np.nan, "3"):
+        with pytest.raises(ValueError, match="gate_dof must be a positive number or None"):
+            GMR(gmm, [0, 1], [2, 3], gate_dof=bad)

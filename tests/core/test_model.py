@@ -355,3 +355,26 @@ def test_max_demo_speed_is_saved_and_older_files_load(tmp_path: Path) -> None:
     del config["max_demo_speed_"]  # as written before the field existed
     arrays["config"] = np.array(json.dumps(config))
     assert SDSRM.from_arrays(arrays).max_demo_speed_ is None
+
+
+def test_t_gates_are_saved_and_older_files_load_with_gaussian_gates(manifold: Manifold) -> None:
+    import json
+
+    model, demos = _fit(manifold, gate_dof=30.0)
+    x0 = np.stack([d[0] for d in demos])
+    arrays = model.to_arrays()
+    loaded = SDSRM.from_arrays(arrays)
+    assert loaded.gate_dof == 30.0 and np.array_equal(loaded.rollout(x0, 40), model.rollout(x0, 40))
+    # the t gates change the map: without them the same mixture rolls out differently
+    config = json.loads(str(arrays["config"]))
+    del config["gate_dof"]  # as written before the option existed
+    arrays["config"] = np.array(json.dumps(config))
+    old = SDSRM.from_arrays(arrays)
+    assert old.gate_dof is None and not np.allclose(old.rollout(x0, 40), model.rollout(x0, 40), atol=1e-9)
+    # and with them the motion converges from random starts, on the manifold
+    starts = random_points(manifold, model.goal, 50, seed=4, max_dist=far_distance(manifold))
+    path = model.rollout(starts, 800)
+    _assert_on_manifold(manifold, path)
+    assert np.all(manifold.dist(path[:, -1], model.goal) < 1e-3 * manifold.dist(starts, model.goal))
+    with pytest.raises(ValueError, match="gate_dof"):
+        SDSRM(manifold, gate_dof=-1.0)

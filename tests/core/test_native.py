@@ -46,19 +46,22 @@ def test_the_extension_is_built() -> None:
     assert native.AVAILABLE, "sdsrm._native did not build or import; sdsrm runs on its numpy code only"
 
 
-def _random_gmr(rng: np.random.Generator, k: int, d_in: int, d_out: int, gate_floor: float = 0.0) -> GMR:
+def _random_gmr(
+    rng: np.random.Generator, k: int, d_in: int, d_out: int, gate_floor: float = 0.0, gate_dof: float | None = None
+) -> GMR:
     d = d_in + d_out
     means = rng.normal(size=(k, d))
     root = rng.normal(size=(k, d, d)) * rng.uniform(0.05, 1.0, size=(k, 1, d))
     cov = root @ np.swapaxes(root, 1, 2) + 1e-3 * np.eye(d)
     weights = rng.dirichlet(np.ones(k))
-    return GMR.from_parameters(weights, means, cov, range(d_in), range(d_in, d), gate_floor=gate_floor)
+    return GMR.from_parameters(weights, means, cov, range(d_in), range(d_in, d), gate_floor=gate_floor, gate_dof=gate_dof)
 
 
+@pytest.mark.parametrize("dof", [None, 1.0, 30.0])
 @pytest.mark.parametrize("k, d_in, d_out, floor", [(1, 1, 1, 0.0), (3, 2, 2, 0.0), (11, 3, 3, 0.01), (6, 6, 6, 0.0), (4, 2, 5, 0.0)])
-def test_gmr_prediction_and_jacobian_match_numpy(k: int, d_in: int, d_out: int, floor: float) -> None:
+def test_gmr_prediction_and_jacobian_match_numpy(k: int, d_in: int, d_out: int, floor: float, dof: float | None) -> None:
     rng = np.random.default_rng(k * 100 + d_in)
-    gmr = _random_gmr(rng, k, d_in, d_out, floor)
+    gmr = _random_gmr(rng, k, d_in, d_out, floor, dof)
     # Near the data, far from it (gates underflow without the max shift) and batched over two axes.
     x = np.concatenate([rng.normal(size=(40, d_in)), 30.0 * rng.normal(size=(10, d_in))]).reshape(5, 10, d_in)
     (y_ref, j_ref), (y_fast, j_fast) = both(lambda: gmr.predict_with_jacobian(x))
@@ -78,10 +81,13 @@ def test_gmr_prediction_and_jacobian_match_numpy(k: int, d_in: int, d_out: int, 
     d_in=st.integers(1, 6),
     d_out=st.integers(1, 6),
     spread=st.floats(0.1, 50.0),
+    dof=st.sampled_from([None, 0.5, 3.0, 100.0]),
 )
-def test_gmr_kernel_matches_numpy_on_random_mixtures(seed: int, k: int, d_in: int, d_out: int, spread: float) -> None:
+def test_gmr_kernel_matches_numpy_on_random_mixtures(
+    seed: int, k: int, d_in: int, d_out: int, spread: float, dof: float | None
+) -> None:
     rng = np.random.default_rng(seed)
-    gmr = _random_gmr(rng, k, d_in, d_out)
+    gmr = _random_gmr(rng, k, d_in, d_out, gate_dof=dof)
     x = spread * rng.normal(size=(8, d_in))
     (y_ref, j_ref), (y_fast, j_fast) = both(lambda: gmr.predict_with_jacobian(x))
     np.testing.assert_allclose(y_fast, y_ref, rtol=1e-9, atol=1e-9)
@@ -104,19 +110,22 @@ def test_kernel_rejects_buffers_of_the_wrong_size() -> None:
     gmr = _random_gmr(np.random.default_rng(4), 4, 3, 3)
     k = native._native
     with pytest.raises(ValueError, match="packed mixture"):
-        k.gmr_predict(gmr.packed[:-1], 4, 3, 3, np.zeros(3), np.empty(3), None)
+        k.gmr_predict(gmr.packed[:-1], 4, 3, 3, 0.0, np.zeros(3), np.empty(3), None)
     with pytest.raises(ValueError, match="y has"):
-        k.gmr_predict(gmr.packed, 4, 3, 3, np.zeros(3), np.empty(2), None)
+        k.gmr_predict(gmr.packed, 4, 3, 3, 0.0, np.zeros(3), np.empty(2), None)
     with pytest.raises(ValueError, match="jac has"):
-        k.gmr_predict(gmr.packed, 4, 3, 3, np.zeros(3), np.empty(3), np.empty(8))
+        k.gmr_predict(gmr.packed, 4, 3, 3, 0.0, np.zeros(3), np.empty(3), np.empty(8))
+    with pytest.raises(ValueError, match="nu must be 0"):
+        k.gmr_predict(gmr.packed, 4, 3, 3, -1.0, np.zeros(3), np.empty(3), None)
     with pytest.raises(ValueError, match="res has"):
         z = np.zeros(3)
-        k.newton(gmr.packed, 4, 3, z, z.copy(), z, 10, 0.0, 1e-10, 1e-7, np.empty(2), np.empty(9))
+        k.newton(gmr.packed, 4, 3, 0.0, z, z.copy(), z, 10, 0.0, 1e-10, 1e-7, np.empty(2), np.empty(9))
 
 
 @pytest.mark.parametrize("manifold", CONVERGENCE_MANIFOLDS, ids=[repr(m) for m in CONVERGENCE_MANIFOLDS])
-def test_newton_inverse_and_velocity_match_numpy(manifold: Manifold) -> None:
-    model = SDSRM(manifold, 6, seed=0).fit(synthetic_demos(manifold, n_samples=61), dt=0.02)
+@pytest.mark.parametrize("gate_dof", [None, 30.0])
+def test_newton_inverse_and_velocity_match_numpy(manifold: Manifold, gate_dof: float | None) -> None:
+    model = SDSRM(manifold, 6, seed=0, gate_dof=gate_dof).fit(synthetic_demos(manifold, n_samples=61), dt=0.02)
     rng = np.random.default_rng(7)
     demos = synthetic_demos(manifold, n_samples=61, seed=1)
     c = rng.normal(size=(60, manifold.dim))
