@@ -38,16 +38,18 @@ STILL_ANGLE_RAD = 1e-3
 #: SDSRM options of the position and orientation systems. A robot's goal is moved and its start
 #: can be anywhere, so starts beside the demonstrations matter more than on a benchmark: floored
 #: gates with Student-t tails and no background component keep the path smooth there. Measured
-#: by ``sdsrm-sim far-starts`` on the simulated stacking demos, at the same demo error (11 mm):
-#: the fastest desired speed from 60 starts 30 cm beside the demos falls from 4.2 m/s (SDSRM's
-#: defaults) to 2.9 m/s (floored gates, no background) and 0.42 m/s (and t gates), against
-#: 0.21 m/s demonstrated; the largest step with the moved rack from 58 to 5.5 and 4.7 mm. On
-#: LASA the floor costs accuracy (0.023 -> 0.028), so these are not SDSRM's defaults.
+#: by ``sdsrm-sim far-starts`` on the simulated stacking demos, at the same demo error (11 mm),
+#: from 60 starts 30 cm and 0.5 rad beside the demos: the fastest desired speed falls from
+#: 4.2 m/s (SDSRM's defaults) to 2.9 m/s (floored gates, no background) and 0.42 m/s (and t
+#: gates), against 0.21 m/s demonstrated; the angular one from 6.5 rad/s (floor) to 0.87 rad/s
+#: (0.51 demonstrated); the largest step with the moved rack from 58 to 5.5 and 4.7 mm. On LASA
+#: the floor costs accuracy (0.023 -> 0.028), so these are not SDSRM's defaults.
 MOTION_OPTIONS: dict[str, float] = {"gate_floor": 0.003, "background_weight": 0.0, "gate_dof": 30.0}
 #: The desired pose never moves faster than this many times the fastest demonstration (per
 #: system, chart speed): a safety net for wherever the map is still steep. With
-#: :data:`MOTION_OPTIONS` the 60 starts of ``sdsrm-sim far-starts`` stay under it (0.42 m/s
-#: against a limit of 0.43 m/s); with Gaussian gates 8 of them would reach 2.9 m/s.
+#: :data:`MOTION_OPTIONS` the 60 starts of ``sdsrm-sim far-starts`` stay under it (0.42 m/s and
+#: 0.87 rad/s against limits of 0.43 m/s and 1.02 rad/s); with Gaussian gates they would not
+#: (2.9 m/s, 6.5 rad/s). Starts further away move faster legitimately and are slowed down.
 SPEED_LIMIT_FACTOR = 2.0
 
 

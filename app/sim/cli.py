@@ -5,7 +5,7 @@
 ``sdsrm-sim stack [--plots DIR] [--json FILE] [--duration S] [--skill-rate HZ] [--seed N] [--runs ...]``
     the bottle-stacking experiment (see :mod:`app.sim.experiment`): a table of the per-run figures
     with the targets and PASS/FAIL; exit status 1 if a target is missed.
-``sdsrm-sim far-starts [--offset M] [--starts N] [--seed N]``
+``sdsrm-sim far-starts [--offset M] [--angle RAD] [--starts N] [--seed N]``
     peak speeds of the desired paths from starts beside the demonstrations, with and without
     the skill's speed limit (see :mod:`app.sim.far_starts`).
 """
@@ -82,13 +82,14 @@ def _far_starts(argv: Sequence[str]) -> int:
 
     parser = argparse.ArgumentParser(prog="sdsrm-sim far-starts", description="Desired paths from starts beside the demonstrations.")
     parser.add_argument("--offset", type=float, default=0.3, metavar="M", help="distance of the starts from the demos' starts (default 0.3 m)")
+    parser.add_argument("--angle", type=float, default=0.5, metavar="RAD", help="rotation of the starts from the demos' (default 0.5 rad)")
     parser.add_argument("--starts", type=int, default=60, metavar="N", help="number of starts (default 60)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the demos, the GMMs and the start directions")
     args = parser.parse_args(list(argv))
-    if not (args.offset >= 0 and args.starts >= 1):
-        parser.error("--offset must be >= 0 and --starts >= 1")
-    demo_speed, rows = measure_far_starts(args.offset, args.starts, args.seed)
-    print(format_far_starts(args.offset, demo_speed, rows))
+    if not (args.offset >= 0 and 0 <= args.angle < np.pi and args.starts >= 1):
+        parser.error("--offset must be >= 0, --angle in [0, pi) and --starts >= 1")
+    demo_v, demo_w, rows = measure_far_starts(args.offset, args.angle, args.starts, args.seed)
+    print(format_far_starts(args.offset, args.angle, demo_v, demo_w, rows))
     return 0
 
 

@@ -3,7 +3,7 @@
 ``sdsrm-sim far-starts``: :class:`sdsrm.skill.PoseSkill` is trained on the simulated stacking
 demonstrations with the motion options of each setting and rolled out (desired poses only, no
 physics) from starts moved ``offset`` metres in random directions from the demonstrations'
-starts, and from the demonstrations' own starts with the goal moved to the paper's moved rack.
+starts and turned ``angle`` radians about random axes, and from the demonstrations' own starts with the goal moved to the paper's moved rack.
 Far from every demonstration a GMR map can be steep, and the desired pose then moves much
 faster than anything demonstrated; the table shows how often, how fast, what each of the
 skill's options (:data:`sdsrm.skill.MOTION_OPTIONS`, the speed limit) does about it, and that
@@ -42,8 +42,9 @@ class FarStartFigures:
     rmse_m: float  # reproduction error of the demonstrations (fit report)
     peak_speed_median: float  # m/s, median over the starts of each path's peak linear speed
     peak_speed_max: float  # m/s
+    peak_angular_median: float  # rad/s (full angle)
     peak_angular_max: float  # rad/s (full angle)
-    n_fast: int  # paths whose peak linear speed exceeds 3x the fastest demonstration
+    n_fast: int  # paths whose peak linear or angular speed exceeds 3x the fastest demonstration
     n_paths: int
     moved_step_max_m: float  # largest step of the desired path with the moved rack, from the demos' starts
     final_error_max_m: float  # largest distance of a path's last desired position to its goal
@@ -52,18 +53,20 @@ class FarStartFigures:
 
 def measure_far_starts(
     offset_m: float = 0.3,
+    angle_rad: float = 0.5,
     n_starts: int = 60,
     seed: int = 0,
     duration_s: float = 12.0,
     settings: list[tuple[str, dict[str, float], float | None]] | None = None,
-) -> tuple[float, list[FarStartFigures]]:
+) -> tuple[float, float, list[FarStartFigures]]:
     """Roll the stacking skill out from ``n_starts`` starts ``offset_m`` beside the demos.
 
     Returns
     -------
-    demo_speed : float
-        The fastest demonstrated linear speed (m/s), :attr:`sdsrm.SDSRM.max_demo_speed_` of the
-        position system (the demonstrations brought to their common goal), which the limit uses.
+    demo_speed, demo_angular_speed : float
+        The fastest demonstrated linear (m/s) and angular speed (rad/s, full angle): from
+        :attr:`sdsrm.SDSRM.max_demo_speed_` of the position and orientation systems (the
+        demonstrations brought to their common goal), which the limit uses.
     rows : list of FarStartFigures
         One per setting of ``settings`` (default :data:`SETTINGS`).
     """
@@ -72,17 +75,21 @@ def measure_far_starts(
     picks = rng.integers(len(ps), size=n_starts)
     dirs = rng.normal(size=(n_starts, 3))
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    axes = rng.normal(size=(n_starts, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
     n_steps = int(round(duration_s / dt)) + 1
     uq = UnitQuaternion()
     rows = []
-    demo_speed = float("nan")
+    demo_speed = demo_w = float("nan")
     for label, options, factor in SETTINGS if settings is None else settings:
         skill = PoseSkill(n_components=10, seed=seed, motion_options=options, speed_limit_factor=factor)
         skill.fit(ps, qs, dt)
         demo_speed = float(skill.position_model.max_demo_speed_)
+        demo_w = 2.0 * float(skill.orientation_model.max_demo_speed_)  # chart: half angles
         peaks, peaks_w, err_p, err_q = [], [], [], []
-        for i, d in zip(picks, dirs):
-            poses = skill.rollout(ps[i][0] + offset_m * d, qs[i][0], n_steps)
+        for i, d, axis in zip(picks, dirs, axes):
+            q0 = uq.exp_coords(qs[i][0], 0.5 * angle_rad * axis)  # half-angle coordinates
+            poses = skill.rollout(ps[i][0] + offset_m * d, q0, n_steps)
             p = np.array([x.p for x in poses])
             q = np.array([x.q for x in poses])
             peaks.append(float(np.max(np.linalg.norm(np.diff(p, axis=0), axis=1))) / dt)
@@ -95,36 +102,40 @@ def measure_far_starts(
             p = np.array([x.p for x in skill.rollout(p0[0], q0[0], n_steps)])
             moved_step = max(moved_step, float(np.max(np.linalg.norm(np.diff(p, axis=0), axis=1))))
             err_p.append(float(np.linalg.norm(p[-1] - MOVED_GOAL_P)))
-        peaks_arr = np.array(peaks)
+        peaks_arr, peaks_w_arr = np.array(peaks), np.array(peaks_w)
         rows.append(
             FarStartFigures(
                 label=label,
                 rmse_m=float(skill.fit_report["rmse_position_m"]),
                 peak_speed_median=float(np.median(peaks_arr)),
                 peak_speed_max=float(peaks_arr.max()),
-                peak_angular_max=max(peaks_w),
-                n_fast=int(np.sum(peaks_arr > 3.0 * demo_speed)),
+                peak_angular_median=float(np.median(peaks_w_arr)),
+                peak_angular_max=float(peaks_w_arr.max()),
+                n_fast=int(np.sum((peaks_arr > 3.0 * demo_speed) | (peaks_w_arr > 3.0 * demo_w))),
                 n_paths=n_starts,
                 moved_step_max_m=moved_step,
                 final_error_max_m=max(err_p),
                 final_error_max_rad=max(err_q),
             )
         )
-    return demo_speed, rows
+    return demo_speed, demo_w, rows
 
 
-def format_far_starts(offset_m: float, demo_speed: float, rows: list[FarStartFigures]) -> str:
+def format_far_starts(
+    offset_m: float, angle_rad: float, demo_speed: float, demo_angular_speed: float, rows: list[FarStartFigures]
+) -> str:
     """The table printed by ``sdsrm-sim far-starts``."""
     n = rows[0].n_paths if rows else 0
     lines = [
-        f"{n} starts {offset_m:g} m beside the stacking demos' starts; fastest demonstration {demo_speed:.3f} m/s",
-        f"{'setting':32s} {'demo RMSE':>9s} {'peak v median':>14s} {'peak v max':>11s} {'peak w max':>11s}"
+        f"{n} starts {offset_m:g} m and {angle_rad:g} rad beside the stacking demos' starts; fastest demonstration"
+        f" {demo_speed:.3f} m/s, {demo_angular_speed:.2f} rad/s",
+        f"{'setting':32s} {'demo RMSE':>9s} {'peak v median / max':>21s} {'peak w median / max':>23s}"
         f" {'> 3x demo':>9s} {'moved rack step':>15s} {'final err':>18s}",
     ]
     for r in rows:
         lines.append(
-            f"{r.label:32s} {r.rmse_m * 1e3:6.1f} mm {r.peak_speed_median:10.3f} m/s {r.peak_speed_max:7.3f} m/s"
-            f" {r.peak_angular_max:5.2f} rad/s {r.n_fast:4d}/{r.n_paths:<4d} {r.moved_step_max_m * 1e3:12.1f} mm"
-            f" {r.final_error_max_m * 1e3:7.3f} mm {np.degrees(r.final_error_max_rad):5.3f} deg"
+            f"{r.label:32s} {r.rmse_m * 1e3:6.1f} mm {r.peak_speed_median:6.3f} / {r.peak_speed_max:6.3f} m/s"
+            f" {r.peak_angular_median:6.2f} / {r.peak_angular_max:5.2f} rad/s {r.n_fast:4d}/{r.n_paths:<4d}"
+            f" {r.moved_step_max_m * 1e3:12.1f} mm {r.final_error_max_m * 1e3:7.3f} mm {np.degrees(r.final_error_max_rad):5.3f} deg"
         )
     return "\n".join(lines)

@@ -14,17 +14,21 @@ def test_t_gates_and_the_speed_limit_tame_the_fast_paths_and_keep_convergence() 
         ("floor only, limited", FLOOR_ONLY, SPEED_LIMIT_FACTOR),
         ("skill default", dict(MOTION_OPTIONS), SPEED_LIMIT_FACTOR),
     ]
-    demo_speed, (floor, limited, default) = measure_far_starts(offset_m=0.3, n_starts=6, seed=0, duration_s=8.0, settings=settings)
+    demo_speed, demo_w, (floor, limited, default) = measure_far_starts(
+        offset_m=0.3, angle_rad=0.5, n_starts=6, seed=0, duration_s=8.0, settings=settings
+    )
     # Gaussian gates: some of these starts give desired paths far faster than demonstrated.
     assert floor.n_fast >= 1 and floor.peak_speed_max > 3.0 * demo_speed
     # The limit caps them, and leaves the typical path alone.
     assert limited.peak_speed_max <= SPEED_LIMIT_FACTOR * demo_speed * (1 + 1e-6)
+    assert limited.peak_angular_max <= SPEED_LIMIT_FACTOR * demo_w * (1 + 1e-6)
     assert limited.peak_speed_median == floor.peak_speed_median
     # t gates keep the map itself smooth there, at the same demo error.
     assert default.n_fast == 0 and default.peak_speed_max <= SPEED_LIMIT_FACTOR * demo_speed * (1 + 1e-6)
+    assert default.peak_angular_max <= SPEED_LIMIT_FACTOR * demo_w * (1 + 1e-6)
     assert default.rmse_m < 1.05 * floor.rmse_m
     assert default.moved_step_max_m < 0.01
     for row in (floor, limited, default):
         assert row.final_error_max_m < 1e-3 and row.final_error_max_rad < 1e-3
-    text = format_far_starts(0.3, demo_speed, [floor, limited, default])
-    assert "floor only, limited" in text and "6 starts 0.3 m" in text
+    text = format_far_starts(0.3, 0.5, demo_speed, demo_w, [floor, limited, default])
+    assert "floor only, limited" in text and "6 starts 0.3 m and 0.5 rad" in text
