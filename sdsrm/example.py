@@ -50,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     far = model.rollout(m.exp_coords(g, c), 2000)
     final = m.dist(g[None], far[:, -1])
     print(f"fitted a unit-quaternion skill: 4 demos x {len(demos[0])} samples, K = {args.components}, {fit_ms:.1f} ms")
-    print(f"reproduction RMSE (goal tangent space, rad): " + ", ".join(f"{e:.4f}" for e in rmse))
+    print("reproduction RMSE (goal tangent space, rad): " + ", ".join(f"{e:.4f}" for e in rmse))
     print(f"100 random starts up to {np.degrees(2 * 0.9 * np.pi):.0f} deg away: max final angle to goal {np.degrees(2 * final.max()):.2e} deg, "
           f"max unit-norm deviation {np.abs(np.linalg.norm(far, axis=-1) - 1).max():.1e}")
     return 0

@@ -4,7 +4,6 @@ import threading
 import time
 
 import numpy as np
-import pytest
 
 from app.session import Session
 from app.storage import DemoStore

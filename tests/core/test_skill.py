@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from sdsrm import DemoError
-from sdsrm.manifolds import SPD, UnitQuaternion, quat_exp, quat_multiply
+from sdsrm.manifolds import SPD, UnitQuaternion
 from sdsrm.skill import PoseSkill
 from sdsrm.stiffness import stiffness_from_demos
 
