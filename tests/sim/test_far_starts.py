@@ -32,3 +32,27 @@ def test_t_gates_and_the_speed_limit_tame_the_fast_paths_and_keep_convergence() 
         assert row.final_error_max_m < 1e-3 and row.final_error_max_rad < 1e-3
     text = format_far_starts(0.3, 0.5, demo_speed, demo_w, [floor, limited, default])
     assert "floor only, limited" in text and "6 starts 0.3 m and 0.5 rad" in text
+
+
+def test_cli_passes_its_options_and_rejects_bad_ones(monkeypatch, capsys) -> None:
+    import pytest
+
+    import app.sim.far_starts as far
+    from app.sim.cli import main
+
+    seen = {}
+
+    def fake(offset_m, angle_rad, n_starts, seed):
+        seen.update(offset_m=offset_m, angle_rad=angle_rad, n_starts=n_starts, seed=seed)
+        return 0.2, 0.5, []
+
+    monkeypatch.setattr(far, "measure_far_starts", fake)
+    with pytest.raises(SystemExit) as done:
+        main(["far-starts", "--offset", "0.2", "--angle", "0.7", "--starts", "3", "--seed", "5"])
+    assert done.value.code == 0
+    assert seen == {"offset_m": 0.2, "angle_rad": 0.7, "n_starts": 3, "seed": 5}
+    assert "0 starts 0.2 m and 0.7 rad" in capsys.readouterr().out
+    for bad in (["--offset", "-1"], ["--angle", "3.2"], ["--starts", "0"]):
+        with pytest.raises(SystemExit) as done:
+            main(["far-starts", *bad])
+        assert done.value.code == 2
