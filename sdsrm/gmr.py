@@ -93,6 +93,7 @@ class GMR:
     ) -> None:
         #: Degrees of freedom of the t gates; ``None``: Gaussian gates.
         self.gate_dof = checked_gate_dof(gate_dof)
+        self._kernel_nu = 0.0 if self.gate_dof is None else self.gate_dof  # the C kernels' 0: Gaussian gates
         w = np.asarray(weights, dtype=float)
         mu = np.asarray(means, dtype=float)
         cov = np.asarray(covariances, dtype=float)
@@ -138,9 +139,29 @@ class GMR:
         y = np.empty((flat.shape[0], self.d_out))
         jac = np.empty((flat.shape[0], self.d_out, self.d_in)) if with_jacobian else None
         k = self.log_weights.shape[0]
-        nu = 0.0 if self.gate_dof is None else self.gate_dof  # 0: Gaussian gates, in the kernel's terms
-        kernels.gmr_predict(self.packed, k, self.d_in, self.d_out, nu, np.ascontiguousarray(flat, dtype=float), y, jac)
+        kernels.gmr_predict(
+            self.packed, k, self.d_in, self.d_out, self._kernel_nu, np.ascontiguousarray(flat, dtype=float), y, jac
+        )
         return y, jac
+
+    def native_newton(
+        self, target: Array, a0: Array, prior: Array, max_iter: int, mu: float, tol: float, step_tol: float
+    ) -> tuple[Array, Array, Array] | None:
+        """:meth:`sdsrm.SDSRM._newton` on this map (``d_in == d_out``) by the C kernel, or ``None`` if it is off.
+
+        All arrays ``(B, d)``; returns ``a``, ``G(a) - target`` and ``J_G(a)`` ``(B, d, d)``.
+        """
+        kernels = native.kernels()
+        if kernels is None:
+            return None
+        a = np.array(a0, dtype=float, order="C")
+        res = np.empty_like(a)
+        jac = np.empty((a.shape[0], a.shape[1], a.shape[1]))
+        kernels.newton(
+            self.packed, self.log_weights.shape[0], a.shape[1], self._kernel_nu, np.ascontiguousarray(target, dtype=float), a,
+            np.ascontiguousarray(prior, dtype=float), int(max_iter), float(mu), tol, step_tol, res, jac,
+        )
+        return a, res, jac
 
     def _terms(self, x: Array) -> tuple[Array, Array, Array]:
         """Responsibilities ``h (B, K)``, the gradients of ``-log`` of the gates ``(B, K, d_in)``

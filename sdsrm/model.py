@@ -39,7 +39,6 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import native
 from .gmm import GaussianMixture
 from .gmr import GMR, checked_gate_dof
 from .manifolds import SPD, Euclidean, Manifold, Product, Sphere, UnitQuaternion
@@ -64,10 +63,12 @@ STEP_TOL = 1e-7
 ANTIPODE_MARGIN = 1e-6
 
 
-def _cap_norm(v: Array, limit: float) -> Array:
-    """The rows of ``v`` (shape ``(B, d)``) longer than ``limit`` scaled to that length; the others as they are."""
+def _cap_norm(v: Array, limit: float) -> tuple[Array, Array]:
+    """The rows of ``v`` (shape ``(B, d)``) longer than ``limit`` scaled to that length, the
+    others as they are (the same array values); and which rows were capped, shape ``(B, 1)``."""
     norm = np.sqrt(np.einsum("bi,bi->b", v, v))[:, None]
-    return np.where(norm > limit, v * (limit / np.maximum(norm, 1e-300)), v)
+    over = norm > limit
+    return np.where(over, v * (limit / np.maximum(norm, 1e-300)), v), over
 
 
 def _sphere_factors(m: Manifold, ref: Array, x: Array) -> list[tuple[Sphere, Array, Array]]:
@@ -544,17 +545,9 @@ class SDSRM:
         Returns ``a``, ``G(a) - target`` and ``J_G(a)``. Each point is solved on its own; the C
         kernel (:mod:`sdsrm.native`) runs the same iteration point by point."""
         fwd = self._forward
-        kernels = native.kernels()
-        if kernels is not None:
-            a = np.array(a0, dtype=float, order="C")
-            res = np.empty_like(a)
-            jac = np.empty((a.shape[0], a.shape[1], a.shape[1]))
-            kernels.newton(
-                fwd.packed, fwd.log_weights.shape[0], a.shape[1], 0.0 if fwd.gate_dof is None else fwd.gate_dof,
-                np.ascontiguousarray(target, dtype=float), a,
-                np.ascontiguousarray(prior, dtype=float), int(max_iter), float(mu), INVERSE_TOL, STEP_TOL, res, jac,
-            )
-            return a, res, jac
+        fast = fwd.native_newton(target, a0, prior, max_iter, mu, INVERSE_TOL, STEP_TOL)
+        if fast is not None:
+            return fast
         a = a0.copy()
         y, jac = fwd.predict_with_jacobian(a)
         res = y - target
@@ -851,7 +844,7 @@ class Reproduction:
     def _velocity(self, jac: Array) -> Array:
         v = -self.model.gain_ * (np.einsum("bij,bj->bi", jac, self.a) + self.r)
         if self.max_speed is not None:
-            v = _cap_norm(v, self.max_speed)
+            v, _ = _cap_norm(v, self.max_speed)
         return v.reshape(*self.batch_shape, self.model.manifold.dim)
 
     def step(self, dt: float | None = None, measured: ArrayLike | None = None) -> Array:
@@ -882,11 +875,9 @@ class Reproduction:
             y, jac = model.psi_with_jacobian(self.a)
             c_new = y + self.r
             if self.max_speed is not None:
-                move = c_new - self.c
-                norm = np.sqrt(np.einsum("bi,bi->b", move, move))[:, None]
-                over = norm > self.max_speed * dt
+                move, over = _cap_norm(c_new - self.c, self.max_speed * dt)
                 if np.any(over):  # elsewhere the step stays exactly the unlimited one
-                    c_new = np.where(over, self.c + move * (self.max_speed * dt / np.maximum(norm, 1e-300)), c_new)
+                    c_new = np.where(over, self.c + move, c_new)
                     self.r = np.where(over, c_new - y, self.r)
             self.c = c_new
         else:
