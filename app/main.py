@@ -2,16 +2,19 @@
 
 Usage::
 
-    sdsrm-app [--host 127.0.0.1] [--port 8080] [--data DIR]
+    sdsrm-app [--host 127.0.0.1] [--port 8080] [--data DIR] [--status FILE]
 
 On a fresh start (no demo file in ``DIR``) the embedded default demonstrations of the stacking
 task (``static/default_demos.json``) are copied into ``DIR``, so Train and Play work at once.
+With ``--status FILE`` the app keeps a read-only JSON summary of its state in ``FILE`` (see
+:mod:`app.status`), for scripts and tests that watch it from another process.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import time
 from dataclasses import dataclass
@@ -45,15 +48,23 @@ class App:
     session: Any
     ui: Any
     url: str
+    status_file: Any = None
+
+    def status(self) -> dict[str, Any]:
+        """The session's summary with the URL and the number of connected tabs."""
+        return {"url": self.url, "clients": len(self.server.get_clients()), **self.session.summary()}
 
     def stop(self) -> None:
-        """Stop the simulation loop and the server."""
+        """Stop the status file, the simulation loop and the server."""
+        if self.status_file is not None:
+            self.status_file.stop()
         self.session.stop_loop()
         self.server.stop()
 
 
 def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: int = 8080,
-              seed_defaults: bool = True, start_loop: bool = True, skill_factory: Any = None) -> App:
+              seed_defaults: bool = True, start_loop: bool = True, skill_factory: Any = None,
+              status_path: str | os.PathLike[str] | None = None) -> App:
     """Create the session, the Viser server and the UI, and start the simulation loop.
 
     Parameters
@@ -68,6 +79,8 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
         Start the real-time simulation loop.
     skill_factory : callable, optional
         Builds the learner (default :class:`sdsrm.skill.PoseSkill`); tests pass another.
+    status_path : path, optional
+        Keep a read-only status file there (:mod:`app.status`).
     """
     import viser
 
@@ -96,7 +109,17 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
     ui = AppUI(server, session, load_visual_urdf(), scene_objects("stack"))
     if start_loop:
         session.start_loop()
-    return App(server, session, ui, f"http://{host}:{server.get_port()}")
+    app = App(server, session, ui, f"http://{host}:{server.get_port()}")
+    if status_path is not None:
+        from app.status import StatusFile
+
+        app.status_file = StatusFile(status_path, app.status)
+        app.status_file.start()
+    return app
+
+
+def _raise_keyboard_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -105,9 +128,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1)")
     parser.add_argument("--port", type=int, default=8080, help="port (default 8080)")
     parser.add_argument("--data", default="data", help="folder of demo files (default ./data)")
+    parser.add_argument("--status", metavar="FILE", help="keep a read-only JSON status of the app in FILE")
     args = parser.parse_args(argv)
-    app = build_app(args.data, host=args.host, port=args.port)
+    app = build_app(args.data, host=args.host, port=args.port, status_path=args.status)
     print(f"SDS-RM teaching app: open {app.url}  (demos in {Path(args.data).resolve()}; Ctrl+C to stop)", flush=True)
+    # A polite kill (SIGTERM) stops the app as Ctrl+C does: loop, server and status file.
+    signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
     try:
         while True:
             time.sleep(1.0)

@@ -527,6 +527,28 @@ class Session:
                 push_force=None if self.push_force_shown is None else self.push_force_shown.copy(),
             )
 
+    def summary(self) -> dict[str, Any]:
+        """A small, JSON-ready summary of the state (what :mod:`app.status` publishes).
+
+        Keys: ``mode``, ``demos`` and ``visible_demos`` (counts), ``skill_trained``,
+        ``sim_time`` (s), ``hand_position`` (m, base frame), ``frame_rate`` (Hz),
+        ``realtime_factor``, ``notice`` (the last message: ``id``, ``level``, ``text``, or None).
+        """
+        with self.lock:
+            p, _ = self.sim.ee_pose()
+            last = self.notices[-1] if self.notices else None
+            return {
+                "mode": self.mode,
+                "demos": len(self.demos),
+                "visible_demos": sum(not d.hidden for d in self.demos),
+                "skill_trained": self.skill is not None,
+                "sim_time": float(self.sim.time),
+                "hand_position": [float(v) for v in p],
+                "frame_rate": self.measured_frame_rate(),
+                "realtime_factor": self.measured_realtime_factor(),
+                "notice": None if last is None else {"id": last.id, "level": last.level, "text": last.text},
+            }
+
     def trace_arrays(self) -> dict[str, np.ndarray] | None:
         """The current (or last) playback's trace as arrays, or None."""
         with self.lock:

@@ -246,7 +246,7 @@ def parse_demo_bytes(data: bytes, *, filename: str = "upload") -> list[Demo]:
     )
 
 
-def _write_bytes_atomic(path: Path, data: bytes, *, exclusive: bool) -> None:
+def write_bytes_atomic(path: Path, data: bytes, *, exclusive: bool) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder.
 
     With ``exclusive`` the final name is created with :func:`os.link`, which raises
@@ -350,7 +350,7 @@ class DemoStore:
             for _ in range(1000):
                 path = self.folder / f"demo-{index:04d}.json"
                 try:
-                    _write_bytes_atomic(path, data, exclusive=True)
+                    write_bytes_atomic(path, data, exclusive=True)
                 except FileExistsError:
                     index += 1
                     continue
@@ -366,7 +366,7 @@ class DemoStore:
             if not path.exists():
                 raise FileNotFoundError(f"{path} is gone; cannot update demo {demo.name!r}")
             data = json.dumps(demo_to_dict(demo), separators=(",", ":")).encode("utf-8")
-            _write_bytes_atomic(path, data, exclusive=False)
+            write_bytes_atomic(path, data, exclusive=False)
 
     def delete(self, uid: str) -> Path:
         """Move a demo's file to ``trash/`` (nothing is unlinked); returns its new path."""

@@ -50,3 +50,22 @@ def test_corrupt_file_reported_in_the_gui(tmp_path):
         assert app.session.demos == []  # not seeded over: the folder was not empty
     finally:
         app.stop()
+
+
+def test_status_file_reports_state_and_goes_away(tmp_path):
+    import json
+
+    status = tmp_path / "status.json"
+    app = build_app(tmp_path / "data", port=free_port(), start_loop=False, status_path=status)
+    try:
+        doc = json.loads(status.read_text())
+        assert doc["format"] == 1 and doc["url"] == app.url
+        assert doc["mode"] == "idle" and doc["demos"] == doc["visible_demos"] == 3
+        assert doc["skill_trained"] is False and doc["clients"] == 0 and len(doc["hand_position"]) == 3
+        app.session.set_hidden(app.session.demos[0].uid, True)
+        app.status_file.write_once()
+        doc = json.loads(status.read_text())
+        assert doc["visible_demos"] == 2 and doc["notice"]["text"].startswith("Hid")
+    finally:
+        app.stop()
+    assert not status.exists()

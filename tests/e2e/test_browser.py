@@ -1,107 +1,125 @@
-"""End to end in headless Chromium: the page loads, the robot is drawn, Train then Play work.
+"""End to end in headless Chromium, as a user: the page loads, the robot is drawn, Train gives a
+result, Play moves the robot, two tabs share one session, a bad Train is explained in the other tab.
 
-Runs the app in-process on a free port with a temporary copy of the default demos and drives
-Debian's ``/usr/bin/chromium`` with pip ``playwright`` (never ``playwright install``).
+The app runs as its own process (see ``conftest.py``); the tests click the page and read what it
+shows, and read the app's status file only for what the page does not print (the hand's position).
+Waits are on conditions with bounds (``conftest.py``), never fixed sleeps; viewports are small
+because Chromium renders WebGL in software here.
 """
 
 from __future__ import annotations
 
 import os
-import time
 
 import numpy as np
 import pytest
 
-from app.screenshot import CHROMIUM, CHROMIUM_ARGS, canvas_is_drawn, free_port
+from app.screenshot import CHROMIUM, canvas_is_drawn
 
 pytestmark = pytest.mark.browser
 
 if not os.path.exists(CHROMIUM):
     pytest.skip(f"{CHROMIUM} is not installed (apt-get install -y chromium); browser tests skipped",
                 allow_module_level=True)
-sync_api = pytest.importorskip("playwright.sync_api", reason="pip playwright is not installed")
+pytest.importorskip("playwright.sync_api", reason="pip playwright is not installed")
 pytest.importorskip("sdsrm.skill", reason="the learner sdsrm.skill is not available")
 
+from harness import (  # noqa: E402 - after the skips, which explain a missing browser
+    CANVAS_DRAWN_S,
+    PAGE_READY_S,
+    ROBOT_MOVES_S,
+    TRAINED_S,
+    UI_REACTION_S,
+)
 
-def _wait(cond, timeout: float, what: str) -> None:
-    t0 = time.time()
-    while not cond():
-        if time.time() - t0 > timeout:
-            raise AssertionError(f"timed out after {timeout:.0f} s waiting for {what}")
-        time.sleep(0.05)
-
-
-@pytest.fixture(scope="module")
-def app(tmp_path_factory):
-    from app.main import build_app
-
-    a = build_app(tmp_path_factory.mktemp("data"), port=free_port())
-    yield a
-    a.stop()
+SMALL = {"width": 800, "height": 520}  # the panel still shows Train and Play
 
 
-@pytest.fixture(scope="module")
-def browser():
-    with sync_api.sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        yield b
-        b.close()
+def _open(browser, app, errors: list[str]):
+    page = browser.new_page(viewport=SMALL)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(app.url)
+    app.waits.locator("the Train button", page.get_by_role("button", name="Train"), PAGE_READY_S)
+    return page
+
+
+def _choose(page, app, label: str, option: str) -> None:
+    """Pick ``option`` in the dropdown labelled ``label``."""
+    page.get_by_label(label, exact=True).click()
+    choice = page.get_by_role("option", name=option, exact=True)
+    app.waits.locator(f"the option {option!r}", choice, UI_REACTION_S)
+    choice.click()
+
+
+def _hand(app) -> np.ndarray:
+    return np.array(app.status()["hand_position"])
 
 
 def test_load_train_play(app, browser, tmp_path):
-    page = browser.new_page(viewport={"width": 960, "height": 640})  # software WebGL: keep it small
     errors: list[str] = []
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.goto(app.url)
-    train = page.get_by_role("button", name="Train")
-    train.wait_for(timeout=60_000)
-    page.get_by_text("Status:").first.wait_for(timeout=10_000)
+    page = _open(browser, app, errors)
+    app.waits.locator("the status line", page.get_by_text("Status:").first, UI_REACTION_S)
 
-    # The robot is drawn: the canvas is not blank (wait for the meshes).
+    # The robot is drawn: the canvas is not one flat colour once the meshes arrive.
     canvas = page.locator("canvas").first
-    t0 = time.time()
-    while True:
-        png = canvas.screenshot()
-        if canvas_is_drawn(png) or time.time() - t0 > 40:
-            break
-        time.sleep(1.0)
-    (tmp_path / "loaded.png").write_bytes(png)
-    assert canvas_is_drawn(png), "the 3-D canvas stayed blank"
+    shots: list[bytes] = []
 
-    s = app.session
-    assert len(s.demos) == 3 and s.skill is None
-    s.auto_play = False  # press Play ourselves
+    def drawn() -> bool:
+        shots.append(canvas.screenshot())
+        return canvas_is_drawn(shots[-1])
+
+    try:
+        app.waits.until("the 3-D canvas to be drawn", drawn, CANVAS_DRAWN_S, poll=0.5)
+    finally:
+        if shots:
+            (tmp_path / "canvas.png").write_bytes(shots[-1])
+    assert app.status()["demos"] == 3 and not app.status()["skill_trained"]
+
+    # Train without the automatic playback, so that Play is pressed as a user would.
+    page.get_by_role("checkbox", name="Play after training").uncheck()
     page.get_by_role("button", name="Train").click()
-    _wait(lambda: s.skill is not None, 30, "training to end")
-    page.get_by_text("Trained:").first.wait_for(timeout=10_000)
+    app.waits.locator("the training result", page.get_by_text("Trained:").first, TRAINED_S)
+    assert app.status()["skill_trained"]
 
-    p_before = s.sim.ee_pose()[0]
+    before = _hand(app)
     page.get_by_role("button", name="Play").click()
-    _wait(lambda: s.mode == "playing", 10, "the playback to start")
-    page.get_by_text("Mode: playing").first.wait_for(timeout=10_000)
-    # Generous: CI's 2 cores also run Chromium's software WebGL. Speed is measured by app.bench.
-    _wait(lambda: np.linalg.norm(s.sim.ee_pose()[0] - p_before) > 0.05, 60, "the robot to move")
-    assert s.measured_frame_rate() > 0
+    app.waits.locator("the mode to show playing", page.get_by_text("Mode: playing").first, UI_REACTION_S)
+    app.waits.until("the robot to move 5 cm", lambda: np.linalg.norm(_hand(app) - before) > 0.05, ROBOT_MOVES_S)
+    assert app.status()["frame_rate"] > 0
+
     page.get_by_role("button", name="Stop").click()
-    _wait(lambda: s.mode == "idle", 10, "the playback to stop")
+    app.waits.locator("the mode to show idle", page.get_by_text("Mode: idle").first, UI_REACTION_S)
+    assert app.status()["mode"] == "idle"
     assert not errors, errors
     page.close()
 
 
 def test_two_tabs_and_bad_train(app, browser):
-    # Software WebGL on a small CI machine: small tabs, so that two of them render in time.
-    pages = [browser.new_page(viewport={"width": 900, "height": 600}) for _ in range(2)]
-    for p in pages:
-        p.goto(app.url)
-        p.get_by_role("button", name="Train").wait_for(timeout=90_000)
-    s = app.session
-    # Hide every demo from tab 1, press Train in tab 2: a clear message, nothing lost.
-    for d in list(s.demos):
-        s.set_hidden(d.uid, True)
-    pages[1].get_by_role("button", name="Train").click()
-    pages[0].get_by_text("No demonstration to train on").first.wait_for(timeout=10_000)
-    for d in list(s.demos):
-        s.set_hidden(d.uid, False)
-    assert len(s.demos) == 3
-    for p in pages:
+    errors: list[str] = []
+    first, second = (_open(browser, app, errors) for _ in range(2))
+    app.waits.until("two tabs to be connected", lambda: app.status()["clients"] >= 2, UI_REACTION_S)
+    names = ["stack 1", "stack 2", "stack 3"]
+
+    # Hide every demo in the first tab; the second tab's demo list shows it.
+    for name in names:
+        _choose(first, app, "Demo", name)
+        first.get_by_role("button", name="Hide / show").click()
+        app.waits.locator(f"{name!r} hidden in the other tab",
+                          second.get_by_text(f"Hid {name!r}").first, UI_REACTION_S)
+    assert app.status()["visible_demos"] == 0
+
+    # Train in the second tab: the first tab explains why nothing was trained.
+    second.get_by_role("button", name="Train").click()
+    app.waits.locator("the no-demo message in the other tab",
+                      first.get_by_text("No demonstration to train on").first, UI_REACTION_S)
+    assert app.status()["mode"] != "training"
+
+    for name in names:  # nothing was lost: show them again
+        _choose(second, app, "Demo", f"{name} (hidden)")
+        second.get_by_role("button", name="Hide / show").click()
+        app.waits.locator(f"{name!r} shown again", first.get_by_text(f"Showing {name!r}").first, UI_REACTION_S)
+    st = app.status()
+    assert st["demos"] == 3 and st["visible_demos"] == 3
+    assert not errors, errors
+    for p in (first, second):
         p.close()

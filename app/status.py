@@ -1,0 +1,77 @@
+"""A read-only status file of a running app: ``sdsrm-app --status FILE``.
+
+Scripts and the browser tests watch a running app through it instead of sharing its Python
+process. About four times a second the app replaces ``FILE`` (temporary file, then rename, so a
+reader never sees half a file) with one JSON object::
+
+    {"format": 1, "pid": 1234, "url": "http://127.0.0.1:8080", "wall_time": 1765853000.0,
+     "clients": 1, "mode": "playing", "demos": 3, "visible_demos": 3, "skill_trained": true,
+     "sim_time": 12.3, "hand_position": [0.41, -0.12, 0.33], "frame_rate": 44.8,
+     "realtime_factor": 1.0, "notice": {"id": 7, "level": "info", "text": "Playing from first demo"}}
+
+``clients`` counts the connected browser tabs; the other keys are :meth:`app.session.Session.summary`.
+The file is written, never read: it gives no control over the app. It is removed when the app
+stops.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import threading
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+from app.storage import write_bytes_atomic
+
+STATUS_FORMAT = 1
+
+
+class StatusFile:
+    """A thread that keeps ``path`` up to date with ``snapshot()``.
+
+    Parameters
+    ----------
+    path : path
+        The status file; its folder must exist.
+    snapshot : callable
+        Returns the JSON-ready dict to publish (``format``, ``pid`` and ``wall_time`` are added).
+    period : float
+        Seconds between writes.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], snapshot: Callable[[], dict[str, Any]], *,
+                 period: float = 0.25) -> None:
+        self.path = Path(path)
+        self.snapshot = snapshot
+        self.period = period
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def write_once(self) -> None:
+        """Write the current snapshot now."""
+        doc = {"format": STATUS_FORMAT, "pid": os.getpid(), "wall_time": time.time(), **self.snapshot()}
+        write_bytes_atomic(self.path, json.dumps(doc).encode("utf-8"), exclusive=False)
+
+    def start(self) -> None:
+        """Write once, then keep writing in a daemon thread until :meth:`stop`."""
+        self.write_once()
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._run, name="sdsrm-status", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.period):
+            try:
+                self.write_once()
+            except Exception as exc:  # noqa: BLE001 - a status writer must never take the app down
+                print(f"sdsrm-app: could not write the status file {self.path}: {exc}", flush=True)
+
+    def stop(self) -> None:
+        """Stop writing and remove the file."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5)
+            self._thread = None
+        self.path.unlink(missing_ok=True)
