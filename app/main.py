@@ -2,11 +2,13 @@
 
 Usage::
 
-    sdsrm-app [--host 127.0.0.1] [--port 8080] [--data DIR] [--status FILE]
+    sdsrm-app [--host 127.0.0.1] [--port 8080] [--data DIR] [--status FILE] [--allow-origin URL ...]
 
 On a fresh start (no demo file in ``DIR``) the embedded default demonstrations of the stacking
 task (``static/default_demos.json``) are copied into ``DIR``, so Train and Play work at once.
-With ``--status FILE`` the app keeps a read-only JSON summary of its state in ``FILE`` (see
+Only the app's own pages may connect (:mod:`app.origin`); ``--allow-origin`` adds more (a
+reverse proxy). A ``--host`` other than a loopback address prints a warning: everyone who can
+reach that address can then drive the robot and read the demos. With ``--status FILE`` the app keeps a read-only JSON summary of its state in ``FILE`` (see
 :mod:`app.status`), for scripts and tests that watch it from another process.
 """
 
@@ -64,7 +66,7 @@ class App:
 
 def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: int = 8080,
               seed_defaults: bool = True, start_loop: bool = True, skill_factory: Any = None,
-              status_path: str | os.PathLike[str] | None = None) -> App:
+              status_path: str | os.PathLike[str] | None = None, allow_origins: Sequence[str] = ()) -> App:
     """Create the session, the Viser server and the UI, and start the simulation loop.
 
     Parameters
@@ -81,9 +83,17 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
         Builds the learner (default :class:`sdsrm.skill.PoseSkill`); tests pass another.
     status_path : path, optional
         Keep a read-only status file there (:mod:`app.status`).
+    allow_origins : sequence of str
+        Web origins allowed to connect besides the app's own (:mod:`app.origin`).
+
+    Raises
+    ------
+    ValueError
+        If an entry of ``allow_origins`` is not an origin.
     """
     import viser
 
+    from app.origin import allowed_origins, install_origin_guard, is_loopback_host
     from app.session import Session
     from app.sim import load_visual_urdf, scene_objects
     from app.simlink import SimLink
@@ -105,7 +115,14 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
                                   f"{len(skipped)} unreadable file(s), left untouched (see Messages)")
     else:
         session.notify("info", f"Loaded {len(session.demos)} demo(s) from {store.folder}")
+    origins_wanted = list(allow_origins)
+    allowed_origins(host, port, origins_wanted)  # a malformed --allow-origin fails before the server starts
+    if not is_loopback_host(host):
+        print(f"WARNING: sdsrm-app listens on {host}: everyone who can reach this address can drive the "
+              "robot, read every demo and delete them. Use --host 127.0.0.1 unless you mean it.",
+              file=sys.stderr, flush=True)
     server = viser.ViserServer(host=host, port=port, verbose=False)
+    install_origin_guard(server, allowed_origins(host, server.get_port(), origins_wanted))
     ui = AppUI(server, session, load_visual_urdf(), scene_objects("stack"))
     if start_loop:
         session.start_loop()
@@ -129,8 +146,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--port", type=int, default=8080, help="port (default 8080)")
     parser.add_argument("--data", default="data", help="folder of demo files (default ./data)")
     parser.add_argument("--status", metavar="FILE", help="keep a read-only JSON status of the app in FILE")
+    parser.add_argument("--allow-origin", action="append", default=[], metavar="URL",
+                        help="also accept browser connections from this origin, e.g. https://robots.example.org "
+                             "(repeatable; the app's own address is always accepted)")
     args = parser.parse_args(argv)
-    app = build_app(args.data, host=args.host, port=args.port, status_path=args.status)
+    try:
+        app = build_app(args.data, host=args.host, port=args.port, status_path=args.status,
+                        allow_origins=args.allow_origin)
+    except ValueError as exc:
+        parser.error(str(exc))
     print(f"SDS-RM teaching app: open {app.url}  (demos in {Path(args.data).resolve()}; Ctrl+C to stop)", flush=True)
     # A polite kill (SIGTERM) stops the app as Ctrl+C does: loop, server and status file.
     signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)

@@ -24,10 +24,13 @@ from typing import Any, Callable, Literal
 
 import numpy as np
 
+from app import config
+from app.config import InputError, check_point, check_quaternion
 from app.playback import Playback
 from app.quat import quat_slerp
 from app.recorder import Recorder, RecordingTooShort
 from app.storage import Demo, DemoFormatError, DemoStore, bundle_to_bytes, parse_demo_bytes, unique_name
+from app.text import name_problem, printable
 from app.training import SkillFactory, TrainingJob
 
 Mode = Literal["idle", "recording", "training", "playing"]
@@ -127,7 +130,13 @@ class Session:
         self.goal_p: np.ndarray | None = None
         self.goal_q: np.ndarray | None = None
         self.learned_goal: tuple[np.ndarray, np.ndarray] | None = None
-        self.train_params: dict[str, Any] = dict(n_components=10, gain=None, k_p_goal=1000.0, k_o_goal=150.0)
+        self.train_params: dict[str, Any] = dict(
+            n_components=int(config.GAUSSIANS.default), gain=None, k_p_goal=config.GOAL_STIFFNESS.default,
+            k_o_goal=config.GOAL_ROTATIONAL_STIFFNESS.default)
+        #: uids of recordings kept in memory because their file could not be written
+        self.unsaved: set[str] = set()
+        self._unsaved_count = 0
+        self._pending_names: set[str] = set()
         self.start_choice = "first demo"
         self.push_force_shown: np.ndarray | None = None
         self._push_until = -1.0
@@ -153,9 +162,10 @@ class Session:
     # ------------------------------------------------------------------------------------------
     # messages
     def notify(self, level: Level, text: str) -> Notice:
-        """Record a message for the GUI and return it."""
+        """Record a message for the GUI and return it (made printable: see :mod:`app.text`)."""
         with self.lock:
             self._notice_id += 1
+            text = printable(text)
             n = Notice(level, text, self._notice_id)
             self.notices.append(n)
             self.status = text
@@ -188,13 +198,60 @@ class Session:
             return next((d for d in self.demos if d.uid == uid), None)
 
     def add_demo(self, demo: Demo) -> Demo:
-        """Store a demo under a unique name and append it (the file is written first)."""
+        """Store a demo under a unique name and append it (the file is written first).
+
+        The file is written without the session lock (a large import must not stall the
+        simulation); the name is reserved meanwhile, so names stay unique.
+
+        Raises
+        ------
+        OSError
+            If the file cannot be written; nothing is appended.
+        """
         with self.lock:
-            demo = demo.copy(name=unique_name(demo.name, [d.name for d in self.demos]))
-            stored = self.store.add(demo)
+            name = unique_name(demo.name, [d.name for d in self.demos] + sorted(self._pending_names))
+            self._pending_names.add(name)
+        try:
+            stored = self.store.add(demo.copy(name=name))
+        finally:
+            with self.lock:
+                self._pending_names.discard(name)
+        with self.lock:
             self.demos.append(stored)
             self._changed()
             return stored
+
+    def _keep_unsaved(self, demo: Demo) -> Demo:
+        """Keep a demo whose file could not be written in memory (see :meth:`save_unsaved`)."""
+        self._unsaved_count += 1
+        kept = demo.copy(name=unique_name(demo.name, [d.name for d in self.demos]),
+                         uid=f"unsaved-{self._unsaved_count}")
+        self.demos.append(kept)
+        self.unsaved.add(kept.uid)
+        self._changed()
+        return kept
+
+    def save_unsaved(self) -> Notice:
+        """Try again to write the demos kept in memory."""
+        with self.lock:
+            pending = [d for d in self.demos if d.uid in self.unsaved]
+            if not pending:
+                return self.notify("info", "Every demo is saved")
+            saved, failed = [], ""
+            for d in pending:
+                try:
+                    stored = self.store.add(d.copy(uid=""))
+                except OSError as exc:
+                    failed = f"{exc}"
+                    break
+                self.demos[self.demos.index(d)] = stored
+                self.unsaved.discard(d.uid)
+                saved.append(stored.name)
+            self._changed()
+            if failed:
+                return self.notify("error", f"Saved {len(saved)} of {len(pending)} demo(s); still not saved "
+                                            f"({failed}): they stay in memory, try again")
+            return self.notify("success", f"Saved {', '.join(repr(n) for n in saved)} to {self.store.folder}")
 
     def rename_demo(self, uid: str, name: str) -> Notice:
         """Rename a demo (names stay unique)."""
@@ -202,15 +259,17 @@ class Session:
             d = self.demo(uid)
             if d is None:
                 return self.notify("error", "No such demo (was it deleted in another tab?)")
+            problem = name_problem(name)
+            if problem:
+                return self.notify("warning", f"Not renamed: {problem}")
             name = name.strip()
-            if not name:
-                return self.notify("warning", "A demo name cannot be empty")
             if name == d.name:
                 return self.notify("info", f"Demo is already named {name!r}")
             new = unique_name(name, [x.name for x in self.demos if x.uid != uid])
             updated = d.copy(name=new)
             try:
-                self.store.update(updated)
+                if uid not in self.unsaved:
+                    self.store.update(updated)
             except OSError as exc:
                 return self.notify("error", f"Could not rename {d.name!r}: {exc}")
             self.demos[self.demos.index(d)] = updated
@@ -224,7 +283,8 @@ class Session:
                 return self.notify("error", "No such demo (was it deleted in another tab?)")
             updated = d.copy(hidden=bool(hidden))
             try:
-                self.store.update(updated)
+                if uid not in self.unsaved:
+                    self.store.update(updated)
             except OSError as exc:
                 return self.notify("error", f"Could not change {d.name!r}: {exc}")
             self.demos[self.demos.index(d)] = updated
@@ -236,6 +296,11 @@ class Session:
             d = self.demo(uid)
             if d is None:
                 return self.notify("error", "No such demo (was it deleted in another tab?)")
+            if uid in self.unsaved:
+                self.demos.remove(d)
+                self.unsaved.discard(uid)
+                self._changed()
+                return self.notify("info", f"Deleted {d.name!r}, which was never saved to a file")
             try:
                 where = self.store.delete(uid)
             except OSError as exc:
@@ -249,8 +314,14 @@ class Session:
             demos = parse_demo_bytes(data, filename=filename)
         except DemoFormatError as exc:
             return self.notify("error", f"Import failed, nothing was added. {exc}")
-        with self.lock:
-            names = [self.add_demo(d).name for d in demos]
+        names = []
+        for d in demos:
+            try:
+                names.append(self.add_demo(d).name)
+            except (OSError, DemoFormatError) as exc:
+                added = f"; imported {len(names)} before it: {', '.join(names)}" if names else ""
+                return self.notify("error", f"Import from {filename} stopped at {d.name!r}, which could not be "
+                                            f"saved ({exc}){added}")
         return self.notify("success", f"Imported {len(names)} demo(s) from {filename}: {', '.join(names)}")
 
     def export_bytes(self) -> bytes:
@@ -264,13 +335,20 @@ class Session:
         kp, ko = stiffness or self.hold_stiffness
         self.sim.set_target(np.asarray(p, float), np.asarray(q, float), None, None, kp * np.eye(3), ko * np.eye(3))
 
-    def set_handle(self, p: np.ndarray, q: np.ndarray) -> None:
-        """The user moved the handle at the hand (idle: jog the robot; recording: guide it)."""
+    def set_handle(self, p: np.ndarray, q: np.ndarray) -> Notice | None:
+        """The user moved the handle at the hand (idle: jog the robot; recording: guide it).
+
+        Returns a notice only when the pose is refused (not finite, out of reach).
+        """
+        try:
+            p, q = check_point(p, "The hand target"), check_quaternion(q, "The hand orientation")
+        except InputError as exc:
+            return self.notify("warning", str(exc))
         with self.lock:
             if self.mode not in ("idle", "recording"):
-                return
-            self.handle_p = np.asarray(p, float).copy()
-            self.handle_q = np.asarray(q, float).copy()
+                return None
+            self.handle_p, self.handle_q = p, q
+            return None
 
     def _follow_handle(self, dt: float) -> None:
         a = min(1.0, dt / self.handle_tc)
@@ -314,7 +392,9 @@ class Session:
             try:
                 stored = self.add_demo(demo)
             except OSError as exc:
-                return self.notify("error", f"Could not save the recording: {exc}")
+                kept = self._keep_unsaved(demo)
+                return self.notify("error", f"Could not save the recording ({exc}). It is kept in memory as "
+                                            f"{kept.name!r}: press Save again once the folder is writable")
             return self.notify(
                 "success",
                 f"Saved {stored.name!r}: {stored.n_samples} samples, {stored.duration:.1f} s "
@@ -324,12 +404,31 @@ class Session:
     # ------------------------------------------------------------------------------------------
     # training
     def set_train_params(self, **params: Any) -> None:
-        """Set ``n_components``, ``gain``, ``k_p_goal``, ``k_o_goal`` for the next training."""
+        """Set ``n_components``, ``gain`` (None: automatic), ``k_p_goal``, ``k_o_goal`` for the next training.
+
+        Raises
+        ------
+        KeyError
+            For an unknown parameter.
+        InputError
+            For a value outside the range of :mod:`app.config` (nothing is changed).
+        """
         with self.lock:
             unknown = set(params) - set(self.train_params)
             if unknown:
                 raise KeyError(f"unknown training parameter(s) {sorted(unknown)}; available: {sorted(self.train_params)}")
-            self.train_params.update(params)
+            checked = dict(params)
+            if "n_components" in params:
+                checked["n_components"] = config.GAUSSIANS.check(params["n_components"], "Gaussians")
+            if params.get("gain") is not None:
+                checked["gain"] = config.GAIN.check(params["gain"], "Gain k")
+                if checked["gain"] == 0.0:
+                    checked["gain"] = None
+            if "k_p_goal" in params:
+                checked["k_p_goal"] = config.GOAL_STIFFNESS.check(params["k_p_goal"], "Goal stiffness")
+            if "k_o_goal" in params:
+                checked["k_o_goal"] = config.GOAL_ROTATIONAL_STIFFNESS.check(params["k_o_goal"], "Goal rotational stiffness")
+            self.train_params.update(checked)
 
     def train(self) -> Notice:
         """Start training on the visible demos in the background."""
@@ -396,6 +495,8 @@ class Session:
     def play(self, start: str | None = None) -> Notice:
         """Run the trained skill from ``start`` (see :meth:`start_options`)."""
         with self.lock:
+            if start is not None and start not in self.start_options():
+                return self.notify("warning", f"Cannot start from {start!r}: choose one of the listed starts")
             if self.skill is None:
                 msg = "Training is still running" if self.mode == "training" else "Train a skill first (press Train)"
                 return self.notify("warning", msg)
@@ -439,11 +540,17 @@ class Session:
             return self.notify("info", "Nothing to stop")
 
     def set_goal(self, p: np.ndarray, q: np.ndarray) -> Notice | None:
-        """Switch the goal (position and orientation ``(w, x, y, z)``), live during playback."""
+        """Switch the goal (position and orientation ``(w, x, y, z)``), live during playback.
+
+        Returns a notice only when the goal is refused (not finite, out of reach); the goal
+        then stays as it was.
+        """
+        try:
+            p, q = check_point(p, "The goal"), check_quaternion(q, "The goal orientation")
+        except InputError as exc:
+            return self.notify("warning", str(exc))
         with self.lock:
-            self.goal_p = np.asarray(p, float).copy()
-            q = np.asarray(q, float)
-            self.goal_q = q / np.linalg.norm(q)
+            self.goal_p, self.goal_q = p, q
             self._goal_user_set = True
             if self.skill is not None:
                 self._apply_goal()
@@ -464,10 +571,20 @@ class Session:
         self.skill.goal_position = self.goal_p.copy()
         self.skill.goal_orientation = self.goal_q.copy()
 
-    def push(self, force: np.ndarray, duration: float = 0.25) -> Notice:
-        """Push the hand with ``force`` (N) for ``duration`` seconds of simulation time."""
+    def push(self, force: np.ndarray, duration: float = config.PUSH_DURATION.default) -> Notice:
+        """Push the hand with ``force`` (N, at most :data:`app.config.PUSH_FORCE`) for ``duration`` s."""
+        try:
+            force = np.array(force, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            return self.notify("warning", f"A push force must be three numbers (N), got {force!r}")
+        if force.shape != (3,) or not np.all(np.isfinite(force)):
+            return self.notify("warning", f"A push force must be three finite numbers (N), got {force.tolist()}")
+        try:
+            config.PUSH_FORCE.check(float(np.linalg.norm(force)), "The push force")
+            config.PUSH_DURATION.check(duration, "The push duration")
+        except InputError as exc:
+            return self.notify("warning", str(exc))
         with self.lock:
-            force = np.asarray(force, float)
             self.sim.push(force, duration)
             self.push_force_shown = force.copy()
             self._push_until = self.sim.time + duration

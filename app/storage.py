@@ -17,7 +17,13 @@ and a *bundle* (export, import, the embedded default set) holds several::
   (or linked), so a crash leaves either the old file or the new one, never half a file;
 - a file that cannot be read is skipped with a message naming it; it is never deleted or
   rewritten;
-- deleting a demo moves its file to ``trash/`` instead of unlinking it.
+- deleting a demo moves its file to ``trash/`` instead of unlinking it;
+- what is written is read back before it is written: a demo that is stored loads again.
+
+Limits (a file from a browser is untrusted): a file has at most :data:`MAX_FILE_BYTES` bytes,
+a bundle at most :data:`MAX_DEMOS_PER_BUNDLE` demos, a demo at most :data:`MAX_SAMPLES` samples;
+names follow :mod:`app.text` (new names that break its rules are refused, names in existing
+files are repaired in memory and reported).
 
 Quaternions are ``(w, x, y, z)``.
 """
@@ -36,10 +42,17 @@ from typing import Any, Iterable
 
 import numpy as np
 
+from app.config import UNIT_QUATERNION_TOLERANCE
+from app.text import name_problem, repair_name
+
 FORMAT_DEMO = "sdsrm-demo"
 FORMAT_BUNDLE = "sdsrm-demos"
 VERSION = 1
 MIN_SAMPLES = 2
+#: 10 minutes at 100 Hz.
+MAX_SAMPLES = 60_000
+MAX_DEMOS_PER_BUNDLE = 200
+MAX_FILE_BYTES = 20 * 1024 * 1024
 
 _FILE_RE = re.compile(r"^demo-(\d+)\.json$")
 
@@ -76,6 +89,10 @@ class Demo:
     uid: str = ""
 
     def __post_init__(self) -> None:
+        problem = name_problem(self.name)
+        if problem:
+            raise DemoFormatError(f"demo name {repair_name(self.name)!r}: {problem}")
+        self.name = self.name.strip()
         self.t, self.p, self.q = validate_arrays(self.t, self.p, self.q, where=f"demo {self.name!r}")
 
     @property
@@ -109,7 +126,8 @@ def validate_arrays(t: Any, p: Any, q: Any, *, where: str = "demo") -> tuple[np.
     t : array_like, shape (L,)
     p : array_like, shape (L, 3)
     q : array_like, shape (L, 4)
-        Quaternions ``(w, x, y, z)``; normalised here (they must be within 5 % of unit norm).
+        Quaternions ``(w, x, y, z)``; normalised here (they must be within
+        :data:`app.config.UNIT_QUATERNION_TOLERANCE` of unit norm).
     where : str
         Names the demonstration in error messages.
 
@@ -133,6 +151,8 @@ def validate_arrays(t: Any, p: Any, q: Any, *, where: str = "demo") -> tuple[np.
     n = t.shape[0]
     if n < MIN_SAMPLES:
         raise DemoFormatError(f"{where}: needs at least {MIN_SAMPLES} samples, got {n}")
+    if n > MAX_SAMPLES:
+        raise DemoFormatError(f"{where}: has {n} samples; at most {MAX_SAMPLES} are accepted")
     if p.shape != (n, 3):
         raise DemoFormatError(f"{where}: p must have shape ({n}, 3) to match t, got {p.shape}")
     if q.shape != (n, 4):
@@ -145,7 +165,7 @@ def validate_arrays(t: Any, p: Any, q: Any, *, where: str = "demo") -> tuple[np.
         bad = int(np.argwhere(np.diff(t) <= 0)[0, 0]) + 1
         raise DemoFormatError(f"{where}: t must be strictly increasing; sample {bad} is not")
     norms = np.linalg.norm(q, axis=1)
-    if np.any(np.abs(norms - 1.0) > 0.05):
+    if np.any(np.abs(norms - 1.0) > UNIT_QUATERNION_TOLERANCE):
         bad = int(np.argmax(np.abs(norms - 1.0)))
         raise DemoFormatError(
             f"{where}: q must hold unit quaternions (w, x, y, z); sample {bad} has norm {norms[bad]:.3f}"
@@ -160,19 +180,28 @@ def demo_to_dict(demo: Demo) -> dict[str, Any]:
         "version": VERSION,
         "name": demo.name,
         "hidden": bool(demo.hidden),
-        "t": np.round(demo.t, 6).tolist(),
+        "t": demo.t.tolist(),  # exact: rounded times can stop increasing
         "p": np.round(demo.p, 7).tolist(),
         "q": np.round(demo.q, 8).tolist(),
     }
 
 
-def demo_from_dict(d: Any, *, where: str = "demo") -> Demo:
+def demo_from_dict(d: Any, *, where: str = "demo", repairs: list[str] | None = None) -> Demo:
     """Build a :class:`Demo` from a dict as written by :func:`demo_to_dict`.
+
+    Parameters
+    ----------
+    d : dict
+    where : str
+        Names the source in error messages.
+    repairs : list of str, optional
+        Given, a name that breaks the rules of :mod:`app.text` is repaired and a message is
+        appended here; else it is refused.
 
     Raises
     ------
     DemoFormatError
-        If a key is missing or an array is malformed.
+        If a key is missing, an array is malformed or (without ``repairs``) the name is invalid.
     """
     if not isinstance(d, dict):
         raise DemoFormatError(f"{where}: expected a JSON object, got {type(d).__name__}")
@@ -182,9 +211,23 @@ def demo_from_dict(d: Any, *, where: str = "demo") -> Demo:
     missing = [k for k in ("t", "p", "q") if k not in d]
     if missing:
         raise DemoFormatError(f"{where}: missing key(s) {', '.join(missing)}; a demo needs t, p and q")
-    name = str(d.get("name") or "demo")
+    name = _checked_name(d.get("name") or "demo", where, repairs)
+    hidden = d.get("hidden", False)
+    if not isinstance(hidden, bool):
+        raise DemoFormatError(f"{where}: hidden must be true or false, got {hidden!r}")
     t, p, q = validate_arrays(d["t"], d["p"], d["q"], where=f"{where} ({name!r})")
-    return Demo(name=name, t=t, p=p, q=q, hidden=bool(d.get("hidden", False)))
+    return Demo(name=name, t=t, p=p, q=q, hidden=hidden)
+
+
+def _checked_name(raw: Any, where: str, repairs: list[str] | None) -> str:
+    problem = name_problem(raw)
+    if problem is None:
+        return raw.strip()
+    if repairs is None:
+        raise DemoFormatError(f"{where}: {problem}")
+    name = repair_name(raw)
+    repairs.append(f"{where}: {problem}; it is shown as {name!r} (rename it to fix the file)")
+    return name
 
 
 def bundle_to_bytes(demos: Iterable[Demo]) -> bytes:
@@ -193,7 +236,7 @@ def bundle_to_bytes(demos: Iterable[Demo]) -> bytes:
     return json.dumps(payload, separators=(",", ":")).encode("utf-8")
 
 
-def parse_demo_bytes(data: bytes, *, filename: str = "upload") -> list[Demo]:
+def parse_demo_bytes(data: bytes, *, filename: str = "upload", repairs: list[str] | None = None) -> list[Demo]:
     """Read one demo or a bundle from the content of a file.
 
     Accepts the JSON demo and bundle formats, and ``.npz`` files with arrays ``t``, ``p``, ``q``
@@ -205,6 +248,8 @@ def parse_demo_bytes(data: bytes, *, filename: str = "upload") -> list[Demo]:
         File content.
     filename : str
         Used to pick the format (``.npz``) and in error messages.
+    repairs : list of str, optional
+        Repair invalid names instead of refusing them (see :func:`demo_from_dict`).
 
     Returns
     -------
@@ -213,15 +258,19 @@ def parse_demo_bytes(data: bytes, *, filename: str = "upload") -> list[Demo]:
     Raises
     ------
     DemoFormatError
-        If the content is not a demo file; the message names ``filename``.
+        If the content is not a demo file or is too large; the message names ``filename``.
     """
+    if len(data) > MAX_FILE_BYTES:
+        raise DemoFormatError(f"{filename}: {len(data) / 1e6:.1f} MB is too large; a demo file has at most "
+                              f"{MAX_FILE_BYTES / 1e6:.0f} MB")
     if filename.lower().endswith(".npz") or data[:2] == b"PK":
         try:
             with np.load(io.BytesIO(data), allow_pickle=False) as z:
                 missing = [k for k in ("t", "p", "q") if k not in z.files]
                 if missing:
                     raise DemoFormatError(f"{filename}: .npz lacks array(s) {', '.join(missing)}")
-                name = str(z["name"]) if "name" in z.files else Path(filename).stem
+                raw_name = str(z["name"]) if "name" in z.files else Path(filename).stem
+                name = _checked_name(raw_name, filename, repairs)
                 t, p, q = validate_arrays(z["t"], z["p"], z["q"], where=filename)
                 return [Demo(name=name, t=t, p=p, q=q)]
         except DemoFormatError as exc:
@@ -238,12 +287,22 @@ def parse_demo_bytes(data: bytes, *, filename: str = "upload") -> list[Demo]:
         items = payload.get("demos")
         if not isinstance(items, list) or not items:
             raise DemoFormatError(f"{filename}: bundle has no demos")
-        return [demo_from_dict(item, where=f"{filename}, demo {i}") for i, item in enumerate(items)]
+        if len(items) > MAX_DEMOS_PER_BUNDLE:
+            raise DemoFormatError(f"{filename}: bundle has {len(items)} demos; at most {MAX_DEMOS_PER_BUNDLE} "
+                                  "are accepted")
+        return [demo_from_dict(item, where=f"{filename}, demo {i}", repairs=repairs) for i, item in enumerate(items)]
     if isinstance(payload, dict) and ("format" in payload or "t" in payload):
-        return [demo_from_dict(payload, where=filename)]
+        return [demo_from_dict(payload, where=filename, repairs=repairs)]
     raise DemoFormatError(
         f"{filename}: not a demo file (expected format {FORMAT_DEMO!r} or {FORMAT_BUNDLE!r})"
     )
+
+
+def _demo_file_bytes(demo: Demo) -> bytes:
+    """The file content of ``demo``, checked to read back (else DemoFormatError, nothing written)."""
+    data = json.dumps(demo_to_dict(demo), separators=(",", ":")).encode("utf-8")
+    parse_demo_bytes(data, filename=f"{demo.name!r} as stored")
+    return data
 
 
 def write_bytes_atomic(path: Path, data: bytes, *, exclusive: bool) -> None:
@@ -309,13 +368,15 @@ class DemoStore:
             for path in sorted(self.folder.glob("*.json")):
                 if path.name.startswith("."):
                     continue
+                repairs: list[str] = []
                 try:
-                    items = parse_demo_bytes(path.read_bytes(), filename=path.name)
+                    items = parse_demo_bytes(path.read_bytes(), filename=path.name, repairs=repairs)
                     if len(items) != 1:
                         raise DemoFormatError(f"{path.name}: holds {len(items)} demos, expected one per file")
                 except (DemoFormatError, OSError) as exc:
                     problems.append(f"Skipped {path}: {exc}. The file was left untouched.")
                     continue
+                problems.extend(repairs)
                 demo = items[0]
                 demo.uid = path.stem
                 demos.append(demo)
@@ -344,8 +405,8 @@ class DemoStore:
         The file name is fresh; if another process took it meanwhile the next one is used, so
         an existing file is never replaced.
         """
+        data = _demo_file_bytes(demo)
         with self._lock:
-            data = json.dumps(demo_to_dict(demo), separators=(",", ":")).encode("utf-8")
             index = self._next_index()
             for _ in range(1000):
                 path = self.folder / f"demo-{index:04d}.json"
@@ -361,11 +422,11 @@ class DemoStore:
         """Rewrite the file of a stored demo (rename, hide) atomically."""
         if not demo.uid:
             raise ValueError(f"demo {demo.name!r} is not stored yet; use add()")
+        data = _demo_file_bytes(demo)
         with self._lock:
             path = self.folder / f"{demo.uid}.json"
             if not path.exists():
                 raise FileNotFoundError(f"{path} is gone; cannot update demo {demo.name!r}")
-            data = json.dumps(demo_to_dict(demo), separators=(",", ":")).encode("utf-8")
             write_bytes_atomic(path, data, exclusive=False)
 
     def delete(self, uid: str) -> Path:

@@ -7,17 +7,23 @@ the server (not per client), so every browser tab shows and controls the same se
 
 from __future__ import annotations
 
+import functools
 import threading
 import time
+import traceback
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import viser
 import viser.uplot
 
+from app import config
+from app.config import InputError
 from app.playback import predict_path
 from app.session import Frame, Notice, Session
 from app.teaching import EXPLANATION, teaching_data
+from app.text import md
 from app.training import format_report
 from app.ui.scene import PALETTE, SceneView
 from app.ui.teaching_view import TeachingView
@@ -61,6 +67,7 @@ class AppUI:
         self._teaching_key: Any = None
         self._frames_drawn = 0
         self._last_trace: dict[str, np.ndarray] | None = None
+        self._uid_of_label: dict[str, str] = {}
         self._build_gui()
         self._build_handles()
         server.initial_camera.position = (1.0, -1.05, 0.62)
@@ -77,9 +84,14 @@ class AppUI:
         self.mode_md = gui.add_markdown("")
 
         with gui.add_folder("Skill"):
-            self.sl_k = gui.add_slider("Gaussians", min=1, max=20, step=1, initial_value=s.train_params["n_components"])
-            self.num_gain = gui.add_number("Gain k (1/s, 0 = auto)", initial_value=0.0, min=0.0, max=20.0, step=0.1)
-            self.sl_kp = gui.add_slider("Goal stiffness (N/m)", min=200, max=3000, step=50,
+            r = config.GAUSSIANS
+            self.sl_k = gui.add_slider("Gaussians", min=r.low, max=r.high, step=r.step,
+                                       initial_value=s.train_params["n_components"])
+            r = config.GAIN
+            self.num_gain = gui.add_number("Gain k (1/s, 0 = auto)", initial_value=r.default, min=r.low, max=r.high,
+                                           step=r.step)
+            r = config.GOAL_STIFFNESS
+            self.sl_kp = gui.add_slider("Goal stiffness (N/m)", min=r.low, max=r.high, step=r.step,
                                         initial_value=s.train_params["k_p_goal"])
             self.cb_autoplay = gui.add_checkbox("Play after training", initial_value=s.auto_play)
             self.btn_train = gui.add_button("Train", icon=viser.Icon.BRAIN, color="green")
@@ -89,7 +101,8 @@ class AppUI:
             self.btn_play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, color="blue")
             self.btn_reset_goal = gui.add_button("Reset goal")
             self.push_dir = gui.add_dropdown("Push direction", options=list(_PUSH_DIRS), initial_value="+y (left)")
-            self.push_n = gui.add_slider("Push force (N)", min=5, max=60, step=5, initial_value=30)
+            r = config.PUSH_FORCE
+            self.push_n = gui.add_slider("Push force (N)", min=r.low, max=r.high, step=r.step, initial_value=r.default)
             self.btn_push = gui.add_button("Push", icon=viser.Icon.HAND_FINGER)
             self.cb_ellipsoids = gui.add_checkbox("Stiffness ellipsoids", initial_value=True)
 
@@ -102,6 +115,8 @@ class AppUI:
             self.btn_rename = gui.add_button("Rename")
             self.btn_hide = gui.add_button("Hide / show")
             self.btn_delete = gui.add_button("Delete", color="red")
+            self.btn_save_again = gui.add_button("Save again", icon=viser.Icon.DEVICE_FLOPPY, visible=False,
+                                                 hint="Write the demos that could not be saved")
             self.demos_md = gui.add_markdown("")
             self.upload = gui.add_upload_button("Import demos", icon=viser.Icon.UPLOAD, mime_type="*/*",
                                                 hint="A demo (.json or .npz) or a bundle exported here")
@@ -149,63 +164,87 @@ class AppUI:
                 pass
 
     def _selected_uid(self) -> str | None:
-        label = self.demo_dd.value
-        for d in self.session.demos:
-            if self._demo_label(d) == label:
-                return d.uid
-        return None
+        """The demo whose label the dropdown shows (labels are unique, see :meth:`_labels`)."""
+        return self._uid_of_label.get(self.demo_dd.value)
 
-    @staticmethod
-    def _demo_label(d: Any) -> str:
-        return f"{d.name}{' (hidden)' if d.hidden else ''}"
+    def _labels(self, demos: list[Any]) -> dict[str, str]:
+        """A unique dropdown label for each demo, label -> uid."""
+        labels: dict[str, str] = {}
+        for d in demos:
+            label = d.name + (" (not saved)" if d.uid in self.session.unsaved else "") + (" (hidden)" if d.hidden else "")
+            if label in labels:
+                label = f"{label} [{d.uid}]"
+            labels[label] = d.uid
+        return labels
+
+    def _guarded(self, register: Callable[[Callable[[Any], None]], Any]) -> Callable[[Callable[[Any], None]], Any]:
+        """``@self._guarded(button.on_click)``: register a callback that never raises into viser.
+
+        A bad value is shown as a warning; anything else as an error, with the traceback on the
+        server's console.
+        """
+        def decorate(fn: Callable[[Any], None]) -> Any:
+            @functools.wraps(fn)
+            def safe(event: Any) -> None:
+                try:
+                    fn(event)
+                except InputError as exc:
+                    self._tell(event, self.session.notify("warning", str(exc)))
+                except Exception as exc:  # noqa: BLE001 - a GUI callback must never raise into viser
+                    traceback.print_exc()
+                    self._tell(event, self.session.notify("error", f"Something went wrong: {type(exc).__name__}: {exc}"))
+            return register(safe)
+        return decorate
 
     def _wire_gui(self) -> None:
         s = self.session
+        g = self._guarded
 
-        @self.btn_record.on_click
+        @g(self.btn_record.on_click)
         def _(event: Any) -> None:
             self._tell(event, s.start_recording())
 
-        @self.btn_stop.on_click
+        @g(self.btn_stop.on_click)
         def _(event: Any) -> None:
             self._tell(event, s.stop())
 
-        @self.btn_train.on_click
+        @g(self.btn_train.on_click)
         def _(event: Any) -> None:
-            gain = float(self.num_gain.value)
-            s.set_train_params(n_components=int(self.sl_k.value), gain=gain if gain > 0 else None,
-                               k_p_goal=float(self.sl_kp.value))
-            s.auto_play = bool(self.cb_autoplay.value)
+            s.set_train_params(n_components=self.sl_k.value, gain=self.num_gain.value, k_p_goal=self.sl_kp.value)
+            s.auto_play = self.cb_autoplay.value is True
             s.start_choice = self.start_dd.value
             self._tell(event, s.train())
 
-        @self.btn_play.on_click
+        @g(self.btn_play.on_click)
         def _(event: Any) -> None:
             s.start_choice = self.start_dd.value
             self._tell(event, s.play(self.start_dd.value))
 
-        @self.start_dd.on_update
+        @g(self.start_dd.on_update)
         def _(event: Any) -> None:
             s.start_choice = self.start_dd.value
             self._prediction_key = None
 
-        @self.btn_reset_goal.on_click
+        @g(self.btn_reset_goal.on_click)
         def _(event: Any) -> None:
             self._tell(event, s.reset_goal())
             self._move_goal_handle()
 
-        @self.btn_push.on_click
+        @g(self.btn_push.on_click)
         def _(event: Any) -> None:
-            f = np.array(_PUSH_DIRS[self.push_dir.value]) * float(self.push_n.value)
+            direction = _PUSH_DIRS.get(self.push_dir.value)
+            if direction is None:
+                raise InputError(f"Unknown push direction {self.push_dir.value!r}; choose one of the list")
+            f = np.array(direction) * config.PUSH_FORCE.check(self.push_n.value, "The push force")
             self._tell(event, s.push(f))
 
-        @self.demo_dd.on_update
+        @g(self.demo_dd.on_update)
         def _(event: Any) -> None:
             uid = self._selected_uid()
             d = s.demo(uid) if uid else None
             self.demo_name.value = d.name if d else ""
 
-        @self.btn_rename.on_click
+        @g(self.btn_rename.on_click)
         def _(event: Any) -> None:
             uid = self._selected_uid()
             if uid is None:
@@ -213,7 +252,7 @@ class AppUI:
                 return
             self._tell(event, s.rename_demo(uid, self.demo_name.value))
 
-        @self.btn_hide.on_click
+        @g(self.btn_hide.on_click)
         def _(event: Any) -> None:
             uid = self._selected_uid()
             d = s.demo(uid) if uid else None
@@ -222,7 +261,11 @@ class AppUI:
                 return
             self._tell(event, s.set_hidden(uid, not d.hidden))
 
-        @self.btn_delete.on_click
+        @g(self.btn_save_again.on_click)
+        def _(event: Any) -> None:
+            self._tell(event, s.save_unsaved())
+
+        @g(self.btn_delete.on_click)
         def _(event: Any) -> None:
             uid = self._selected_uid()
             if uid is None:
@@ -230,26 +273,26 @@ class AppUI:
                 return
             self._tell(event, s.delete_demo(uid))
 
-        @self.upload.on_upload
+        @g(self.upload.on_upload)
         def _(event: Any) -> None:
             f = self.upload.value
-            self._tell(event, s.import_bytes(f.name or "upload", f.content))
+            self._tell(event, s.import_bytes(str(f.name or "upload"), f.content))
 
-        @self.btn_export.on_click
+        @g(self.btn_export.on_click)
         def _(event: Any) -> None:
             if event.client is None:
                 return
             event.client.send_file_download("sdsrm_demos.json", s.export_bytes())
 
-        @self.cb_teach.on_update
+        @g(self.cb_teach.on_update)
         def _(event: Any) -> None:
             self.teaching.set_visible(bool(self.cb_teach.value))
 
-        @self.teach_dd.on_update
+        @g(self.teach_dd.on_update)
         def _(event: Any) -> None:
             self._teaching_key = None
 
-        @self.cb_ellipsoids.on_update
+        @g(self.cb_ellipsoids.on_update)
         def _(event: Any) -> None:
             self._prediction_key = None
 
@@ -265,15 +308,17 @@ class AppUI:
                                                      position=gp, wxyz=gq, depth_test=False, opacity=0.8)
         self.goal_label = sc.add_label("/goal_handle/label", "goal", position=(0.0, 0.0, 0.05))
 
-        @self.hand_handle.on_update
+        g = self._guarded
+
+        @g(self.hand_handle.on_update)
         def _(event: Any) -> None:
             self._dragging_handle = event.phase != "end"
-            s.set_handle(self.hand_handle.position, self.hand_handle.wxyz)
+            self._tell(event, s.set_handle(self.hand_handle.position, self.hand_handle.wxyz))
 
-        @self.goal_handle.on_update
+        @g(self.goal_handle.on_update)
         def _(event: Any) -> None:
             self._dragging_goal = event.phase != "end"
-            s.set_goal(self.goal_handle.position, self.goal_handle.wxyz)
+            self._tell(event, s.set_goal(self.goal_handle.position, self.goal_handle.wxyz))
 
     def _default_goal(self) -> tuple[np.ndarray, np.ndarray]:
         demos = self.session.visible_demos()
@@ -330,16 +375,16 @@ class AppUI:
             if s.mode == "recording":
                 extra = f" — {s.recorder.elapsed:.1f} s, {s.recorder.n_samples} samples"
             elif s.mode == "training" and s.job is not None:
-                extra = f" — {s.job.message}"
+                extra = f" — {md(s.job.message)}"
                 self.progress.value = 100.0 * s.job.progress
             elif s.mode == "playing" and s.playback is not None:
-                extra = f" — {s.playback.message}"
+                extra = f" — {md(s.playback.message)}"
             self.progress.visible = s.mode == "training"
-            self.status_md.content = f"**Status:** {s.status}"
+            self.status_md.content = f"**Status:** {md(s.status)}"
             last = list(s.notices)[-6:]
             marks = {"info": "ℹ️", "success": "✅", "warning": "⚠️", "error": "❌"}
             self.log_md.content = "\n\n".join(
-                f"{marks[n.level]} {time.strftime('%H:%M:%S', time.localtime(n.wall_time))} {n.text}"
+                f"{marks[n.level]} {time.strftime('%H:%M:%S', time.localtime(n.wall_time))} {md(n.text)}"
                 for n in reversed(last))
             self.mode_md.content = (f"Mode: **{s.mode}**{extra}  \nScene {fps:.0f} Hz, simulation "
                                     f"{rt:.2f}x real time, t = {fr.sim_time:.1f} s")
@@ -372,7 +417,9 @@ class AppUI:
             skill = s.skill
             report = dict(s.report)
             options = s.start_options()
-        labels = [self._demo_label(d) for d in demos] or ["(none)"]
+        self._uid_of_label = self._labels(demos)
+        labels = list(self._uid_of_label) or ["(none)"]
+        self.btn_save_again.visible = bool(s.unsaved)
         if tuple(self.demo_dd.options) != tuple(labels):
             current = self.demo_dd.value
             self.demo_dd.options = labels
@@ -386,7 +433,8 @@ class AppUI:
         for i, d in enumerate(demos):
             r, g, b = PALETTE[i % len(PALETTE)]
             dot = f'<span style="color:rgb({r},{g},{b})">●</span>'
-            rows.append(f"| {dot} {d.name} | {d.n_samples} | {d.duration:.1f} | {'hidden' if d.hidden else ''} |")
+            state = ", ".join(x for x, on in (("not saved", d.uid in s.unsaved), ("hidden", d.hidden)) if on)
+            rows.append(f"| {dot} {md(d.name)} | {d.n_samples} | {d.duration:.1f} | {state} |")
         self.demos_md.content = "\n".join(rows) if demos else "*No demos: press Record and drag the hand.*"
         colors = {d.uid: PALETTE[i % len(PALETTE)] for i, d in enumerate(demos)}
         self.scene.draw_demos([d for d in demos if not d.hidden], colors)
@@ -460,7 +508,7 @@ class AppUI:
         try:
             data = teaching_data(skill, part, pos, ori, dt)
         except Exception as exc:  # noqa: BLE001
-            self.teach_md.content = f"Teaching view unavailable: {type(exc).__name__}: {exc}"
+            self.teach_md.content = md(f"Teaching view unavailable: {type(exc).__name__}: {exc}")
             return
         if data is None:
             self.teaching.show_empty("This skill exposes no SDS-RM model to show")

@@ -4,6 +4,7 @@ import pytest
 
 from app.main import build_app, main
 from app.screenshot import free_port
+from app.text import md
 
 
 def test_help_exits_cleanly(capsys):
@@ -45,7 +46,7 @@ def test_corrupt_file_reported_in_the_gui(tmp_path):
     try:
         app.ui._slow_refresh(app.session.frame())
         assert "unreadable" in app.ui.status_md.content
-        assert "demo-0001.json" in app.ui.log_md.content
+        assert md("demo-0001.json") in app.ui.log_md.content  # escaped: user text is never markup
         assert (tmp_path / "demo-0001.json").read_text() == "{broken"
         assert app.session.demos == []  # not seeded over: the folder was not empty
     finally:
