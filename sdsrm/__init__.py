@@ -9,8 +9,9 @@ on Riemannian manifolds", Robotics and Autonomous Systems 169 (2023).
 >>> path = model.rollout(demos[0][0], n_steps=200)                          # doctest: +SKIP
 """
 
+from .fileio import ModelFileError
 from .model import NotFittedError, Reproduction, SDSRM
 from .preprocess import DemoError
 
-__all__ = ["SDSRM", "Reproduction", "NotFittedError", "DemoError"]
+__all__ = ["SDSRM", "Reproduction", "NotFittedError", "DemoError", "ModelFileError"]
 __version__ = "0.1.0"

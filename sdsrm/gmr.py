@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike
 
 from . import native
 from .gmm import Array, GaussianMixture
+from .preprocess import positive_number
 
 _LOG_2PI = float(np.log(2.0 * np.pi))
 
@@ -38,9 +39,10 @@ def checked_gate_dof(gate_dof: float | None) -> float | None:
     """``gate_dof`` as a float, or ``None`` (Gaussian gates); ``ValueError`` unless positive and finite."""
     if gate_dof is None:
         return None
-    if not (isinstance(gate_dof, (int, float, np.number)) and np.isfinite(gate_dof) and gate_dof > 0.0):
-        raise ValueError(f"gate_dof must be a positive number or None (Gaussian gates), got {gate_dof!r}")
-    return float(gate_dof)
+    try:
+        return positive_number(gate_dof, "gate_dof")
+    except ValueError:
+        raise ValueError(f"gate_dof must be a positive number or None (Gaussian gates), got {gate_dof!r}") from None
 
 
 class GMR:

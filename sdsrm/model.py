@@ -31,19 +31,31 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .fileio import ModelFileError, atomic_write_bytes, npz_bytes, read_npz
 from .gmm import GaussianMixture
 from .gmr import GMR, checked_gate_dof
 from .manifolds import SPD, Euclidean, Manifold, Product, Sphere, UnitQuaternion
 from .manifolds.base import Array
-from .preprocess import DemoError, align_to_goal, consistent_quaternions, validate_demos
+from .preprocess import (
+    DemoError,
+    align_to_goal,
+    checked_point,
+    checked_points,
+    consistent_quaternions,
+    positive_number,
+    real_number,
+    validate_demos,
+    whole_number,
+)
 
 TangentSpace = Literal["goal", "fixed"]
 Inverse = Literal["newton", "gmr"]
@@ -61,6 +73,14 @@ BACKGROUND_STD = 3.0
 STEP_TOL = 1e-7
 #: Points closer than this (rad) to the antipode of the goal are rejected on spheres.
 ANTIPODE_MARGIN = 1e-6
+#: A demonstration that starts closer to its goal than this fraction of its farthest sample
+#: returns to where it started (a loop): the base state starts at the goal and never moves.
+LOOP_FRACTION = 1e-2
+#: The model file format that :meth:`SDSRM.save` writes and :meth:`SDSRM.load` reads.
+FORMAT_VERSION = 1
+#: Largest manifold dimension and number of Gaussians a model file may declare.
+MAX_FILE_DIM = 1000
+MAX_FILE_COMPONENTS = 100_000
 
 
 def _cap_norm(v: Array, limit: float) -> tuple[Array, Array]:
@@ -111,17 +131,25 @@ def manifold_to_spec(manifold: Manifold) -> dict[str, object]:
     raise ValueError(f"cannot save a model on {manifold!r}")
 
 
-def manifold_from_spec(spec: dict[str, object]) -> Manifold:
-    """Inverse of :func:`manifold_to_spec`."""
+def manifold_from_spec(spec: object, depth: int = 0) -> Manifold:
+    """Inverse of :func:`manifold_to_spec`; ``ValueError`` for anything it did not write."""
+    if not isinstance(spec, dict):
+        raise ValueError(f"a manifold spec must be a JSON object, got {spec!r}")
     kind = spec.get("type")
     if kind == "UnitQuaternion":
         return UnitQuaternion()
     if kind == "Product":
-        return Product(*[manifold_from_spec(f) for f in spec["factors"]])  # type: ignore[union-attr]
+        factors = spec.get("factors")
+        if depth > 0 or not isinstance(factors, list) or len(factors) < 2:
+            raise ValueError(f"a Product spec needs a list of at least two factors (not nested), got {factors!r}")
+        return Product(*[manifold_from_spec(f, depth + 1) for f in factors])
     table = {"Sphere": Sphere, "SPD": SPD, "Euclidean": Euclidean}
     if kind not in table:
-        raise ValueError(f"unknown manifold type {kind!r} in saved model; expected one of {sorted(table) + ['UnitQuaternion']}")
-    return table[kind](int(spec["n"]))  # type: ignore[arg-type]
+        raise ValueError(f"unknown manifold type {kind!r}; expected one of {sorted(table) + ['Product', 'UnitQuaternion']}")
+    n = whole_number(spec.get("n"), f"the size n of {kind}")
+    if n > MAX_FILE_DIM:
+        raise ValueError(f"{kind}({n}) is larger than {MAX_FILE_DIM}")
+    return table[kind](n)
 
 
 class SDSRM:
@@ -213,65 +241,97 @@ class SDSRM:
     ) -> None:
         if not isinstance(manifold, Manifold):
             raise TypeError(f"manifold must be an sdsrm.manifolds.Manifold, got {type(manifold).__name__}")
-        if int(n_components) < 1:
-            raise ValueError(f"n_components must be >= 1, got {n_components}")
         if tangent_space not in ("goal", "fixed"):
             raise ValueError(f"tangent_space must be 'goal' or 'fixed', got {tangent_space!r}")
         if inverse not in ("newton", "gmr"):
             raise ValueError(f"inverse must be 'newton' or 'gmr', got {inverse!r}")
-        if gain is not None and not (np.isfinite(gain) and gain > 0):
-            raise ValueError(f"gain must be a positive number, got {gain}")
         self.manifold = manifold
-        self.n_components = int(n_components)
-        self.gain = gain
+        self.n_components = whole_number(n_components, "n_components")
+        self.gain = None if gain is None else positive_number(gain, "gain")
         self.tangent_space: TangentSpace = tangent_space
         self.inverse: Inverse = inverse
-        regs = (reg,) if np.isscalar(reg) else tuple(reg)
-        if len(regs) == 0 or not all(np.isfinite(r) and r >= 0 for r in regs):
-            raise ValueError(f"reg must be a non-negative number or a tuple of them, got {reg!r}")
-        self.reg = reg if np.isscalar(reg) else tuple(float(r) for r in regs)
-        self.max_iter = int(max_iter)
-        self.tol = float(tol)
-        self.seed = int(seed)
-        self.max_em_samples = int(max_em_samples)
-        self.inverse_prior = float(inverse_prior)
-        self.identity_reg = float(identity_reg)
-        self.background_weight = float(background_weight)
-        self.gate_floor = float(gate_floor)
+        several = isinstance(reg, (tuple, list, np.ndarray)) and np.ndim(reg) == 1
+        regs = tuple(reg) if several else (reg,)
+        if len(regs) == 0:
+            raise ValueError("reg must be a non-negative number or a tuple of them, got an empty tuple")
+        checked_regs = tuple(real_number(r, "reg", lower=0.0) for r in regs)
+        self.reg: float | tuple[float, ...] = checked_regs if several else checked_regs[0]
+        self.max_iter = whole_number(max_iter, "max_iter")
+        self.tol = real_number(tol, "tol", lower=0.0)
+        self.seed = whole_number(seed, "seed", lower=0)
+        self.max_em_samples = whole_number(max_em_samples, "max_em_samples")
+        self.inverse_prior = real_number(inverse_prior, "inverse_prior", lower=0.0)
+        self.identity_reg = real_number(identity_reg, "identity_reg", lower=0.0)
+        self.background_weight = real_number(background_weight, "background_weight", lower=0.0, upper=0.5)
+        self.gate_floor = real_number(gate_floor, "gate_floor", lower=0.0)
         self.gate_dof = checked_gate_dof(gate_dof)
 
     # ------------------------------------------------------------------------ fitting
-    def fit(self, demos: Sequence[ArrayLike], dt: float, goal: ArrayLike | None = None) -> SDSRM:
+    def fit(self, demos: Iterable[ArrayLike], dt: float, goal: ArrayLike | None = None) -> SDSRM:
         """Learn the skill.
 
         Parameters
         ----------
         demos : list of array, shape (L_d, *point_shape)
-            Demonstrations; lengths may differ. Unit quaternions are made sign-continuous and
-            demonstrations whose ends differ are brought to one goal.
+            Demonstrations; lengths may differ; any iterable (a generator is consumed once).
+            Unit quaternions are made sign-continuous and each demonstration is taken in the
+            goal's hemisphere (``q`` and ``-q`` are one rotation: negated demonstrations train
+            the same skill); demonstrations whose ends differ are brought to one goal.
         dt : float
-            Sampling time (s).
+            Sampling time (s), a finite number > 0.
         goal : array, shape point_shape, optional
-            The common goal; default the mean of the demonstrations' end points.
+            The common goal; default the mean of the demonstrations' end points (for unit
+            quaternions, in the hemisphere of the first demonstration's end).
 
         Returns
         -------
         SDSRM
             ``self``.
+
+        Raises
+        ------
+        DemoError
+            Bad demonstrations, naming the demo and the sample (see
+            :func:`sdsrm.preprocess.validate_demos`), or demonstrations that cannot be learned:
+            none moves, or one returns to where it started (a loop).
+        ValueError
+            A bad ``dt`` or ``goal`` (naming it), more Gaussians than samples, or a fit that
+            is not finite for any regulariser.
         """
+        saved = dict(self.__dict__)
+        try:
+            return self._fit(demos, dt, goal)
+        except BaseException:
+            # A failed fit leaves the model as it was (fitted or not), never half updated.
+            self.__dict__.clear()
+            self.__dict__.update(saved)
+            raise
+
+    def _fit(self, demos: Iterable[ArrayLike], dt: float, goal: ArrayLike | None) -> SDSRM:
         start = time.perf_counter()
-        if not (isinstance(dt, (int, float, np.floating)) and np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive number, got {dt!r}")
+        dt = positive_number(dt, "dt")
         m = self.manifold
         clean = validate_demos(m, demos)
-        clean = consistent_quaternions(m, clean)
         if goal is not None:
-            goal = validate_demos(m, [np.stack([goal, goal])])[0][0]
+            goal = checked_point(m, goal, "goal")
+        clean = consistent_quaternions(m, clean, reference=goal)
+        if goal is not None:
+            self._check_not_antipodal(goal, [(f"the end of demo {i}", d[-1]) for i, d in enumerate(clean)], "goal")
         clean, g = align_to_goal(m, clean, goal)
         self.goal_ = g
         self._goal = g.copy()
         self._update_chart()
         coords = [self._to_chart_checked(d, what="demo", index=i) for i, d in enumerate(clean)]
+        for i, c in enumerate(coords):
+            reach = float(np.max(np.linalg.norm(c, axis=1)))
+            begin = float(np.linalg.norm(c[0]))
+            if reach > 0.0 and begin <= LOOP_FRACTION * reach:
+                raise DemoError(
+                    f"demo {i} starts at its goal ({begin:.3g} from it, while it moves up to {reach:.3g} away): a "
+                    "motion that returns to where it started (a loop) cannot be learned by a stable dynamical "
+                    "system, which only ever approaches its goal; start the demonstration away from the goal, "
+                    "or split the loop into two skills"
+                )
 
         n_total = sum(len(c) for c in coords)
         if self.n_components > n_total:
@@ -290,9 +350,13 @@ class SDSRM:
         base = [c[0][None, :] * np.exp(-k * dt * np.arange(len(c)))[:, None] for c in coords]
         a = np.concatenate(base)
         b = np.concatenate(coords)
-        scale = float(np.sqrt(np.mean(b * b)))
-        if not scale > 0.0:
+        peak = float(np.max(np.abs(b)))
+        if not peak > 0.0:
             raise DemoError("the demonstrations do not move: every sample is at the goal")
+        if not math.isfinite(peak):
+            raise DemoError(f"the demonstrations are too far from the goal to be represented ({peak:.3g} in chart units)")
+        # RMS computed on b / peak: b * b could underflow to 0 or overflow to inf.
+        scale = peak * float(np.sqrt(np.mean((b / peak) ** 2)))
         self.scale_ = scale
         d = m.dim
         # Regularise with correlated noise on (a, b) as well as a small independent term: where the
@@ -327,14 +391,23 @@ class SDSRM:
             # the closed-loop rollouts from their starts, in the chart). Small ones fit well-spread
             # data closely; larger ones keep a few similar demonstrations from being over-fitted.
             paths = self.to_chart(self.rollout(self.from_chart(starts), n_max))
-            err = np.mean([np.mean(np.sum((p[: len(c)] - c) ** 2, axis=1)) for p, c in zip(paths, coords)])
-            self.reg_scores_[float(reg)] = float(np.sqrt(err))
-            if best is None or err < best[0]:
+            err = float(np.mean([np.mean(np.sum((p[: len(c)] - c) ** 2, axis=1)) for p, c in zip(paths, coords)]))
+            self.reg_scores_[float(reg)] = math.sqrt(err) if err >= 0.0 else math.nan
+            # A candidate whose mixture or rollouts are not finite never wins (NaN < x is False
+            # both ways, so it must be excluded, not compared).
+            if math.isfinite(err) and self._mixture_is_finite() and (best is None or err < best[0]):
                 best = (err, float(reg), (self.weights_, self.means_, self.covariances_), gmm.n_iter_)
         self.n_iter_ = gmm.n_iter_
-        if best is not None:
+        if not np.isscalar(self.reg):
+            if best is None:
+                raise ValueError(
+                    f"fitting failed: for every regulariser {list(self.reg)} the mixture or its reproduction "
+                    f"of the demonstrations is not finite (errors {self.reg_scores_})"
+                )
             _, self.reg_, mixture, self.n_iter_ = best
             self._set_mixture(*mixture)
+        elif not self._mixture_is_finite():
+            raise ValueError(f"fitting failed: the mixture fitted with reg={self.reg} is not finite")
         self.train_time_ = time.perf_counter() - start
         return self
 
@@ -345,10 +418,10 @@ class SDSRM:
         For a system whose demonstrations only hold the goal (e.g. an orientation that the
         teacher never turned), where :meth:`fit` has nothing to learn and raises.
         """
-        if not (np.isfinite(gain) and gain > 0):
-            raise ValueError(f"gain must be a positive number, got {gain}")
-        model = cls(manifold, 1, gain=float(gain), reg=0.0, background_weight=0.0)
-        g = validate_demos(manifold, [np.stack([goal, goal])])[0][0]
+        gain = positive_number(gain, "gain")
+        dt = positive_number(dt, "dt")
+        model = cls(manifold, 1, gain=gain, reg=0.0, background_weight=0.0)
+        g = checked_point(manifold, goal, "goal")
         model.goal_, model._goal = g, g.copy()
         model._update_chart()
         model.gain_, model.dt_, model.scale_, model.reg_ = float(gain), float(dt), 1.0, 0.0
@@ -383,6 +456,18 @@ class SDSRM:
         self._forward_offset = self._forward.predict(zero)
         self._backward_offset = self._backward.predict(zero)
 
+    def _mixture_is_finite(self) -> bool:
+        return bool(
+            np.isfinite(self.weights_).all() and np.isfinite(self.means_).all() and np.isfinite(self.covariances_).all()
+            and np.isfinite(self._forward_offset).all()
+        )
+
+    def _check_not_antipodal(self, ref: Array, named_points: list[tuple[str, Array]], centre: str) -> None:
+        """Raise if a point is antipodal to ``ref`` on a sphere factor (the map there is undefined)."""
+        for name, p in named_points:
+            if any(bool(_near_antipode(r, x)) for _, r, x in _sphere_factors(self.manifold, ref, p)):
+                raise ValueError(f"{name} is antipodal to the {centre}; the logarithmic map is undefined there")
+
     def _check_fitted(self) -> None:
         if not hasattr(self, "_forward"):
             raise NotFittedError("this SDSRM model is not fitted yet; call fit(demos, dt) first")
@@ -397,16 +482,11 @@ class SDSRM:
     @goal.setter
     def goal(self, new_goal: ArrayLike) -> None:
         self._check_fitted()
-        g = np.asarray(new_goal, dtype=float)
-        if g.shape != self.manifold.point_shape:
-            raise ValueError(f"goal has shape {g.shape}; expected {self.manifold.point_shape}")
-        viol = float(self.manifold.violation(g))
-        tol = self.manifold.default_atol
-        if not viol <= tol:
-            raise ValueError(f"goal is not on {self.manifold!r} (deviation {viol:.3g})")
-        g = self.manifold.projection(g)
-        if isinstance(self.manifold, UnitQuaternion) and np.dot(g, self.goal_) < 0:
-            g = -g  # the same rotation, on the side the skill was learned
+        m = self.manifold
+        # The same rotation, on the side the skill was learned (unit quaternions).
+        g = m.canonical(self.goal_, m.projection(checked_point(m, new_goal, "goal")))
+        if self.tangent_space == "goal":
+            self._check_not_antipodal(self.goal_, [("the new goal", g)], "training goal")
         self._goal = g
         self._update_chart()
 
@@ -459,6 +539,18 @@ class SDSRM:
                     "map is undefined there"
                 )
         return c
+
+    def checked_state(self, x: object, name: str = "x") -> Array:
+        """A state as the model takes it: checked and taken as its representative nearest the goal.
+
+        Every state that enters the model (a start, a measured point, the point of
+        :meth:`velocity` or :meth:`step`) goes through this: real numbers of shape
+        ``(*batch, *point_shape)``, finite, on the manifold
+        (:func:`sdsrm.preprocess.checked_points`; ``ValueError`` naming ``name``), then
+        :meth:`Manifold.canonical` at the goal (``-q`` for a unit quaternion ``q`` with
+        ``q . goal < 0``: the same rotation, the short way to the goal).
+        """
+        return self.manifold.canonical(self._goal, checked_points(self.manifold, x, name))
 
     # ----------------------------------------------------------------- the diffeomorphism
     def psi(self, a: ArrayLike) -> Array:
@@ -594,6 +686,8 @@ class SDSRM:
         Parameters
         ----------
         x : array, shape (..., *point_shape)
+            Finite points on the manifold (unit quaternions: either sign, see
+            :meth:`checked_state`); ``ValueError`` naming ``x`` otherwise.
 
         Returns
         -------
@@ -601,7 +695,7 @@ class SDSRM:
             ``d b / dt`` in the coordinates of :meth:`to_chart`.
         """
         self._check_fitted()
-        c = self._to_chart_checked(np.asarray(x, dtype=float), what="point")
+        c = self._to_chart_checked(self.checked_state(x, "x"), what="point")
         a, res, jac = self._inverse_std(c.reshape(-1, self.manifold.dim) / self.scale_, None, prior_weight=0.0)
         # J a + r in chart units, with r = -scale * res
         v = -self.gain_ * self.scale_ * ((jac @ a[:, :, None])[:, :, 0] - res)
@@ -615,7 +709,7 @@ class SDSRM:
         """
         self._check_fitted()
         dt = self._check_dt(dt)
-        c = self._to_chart_checked(np.asarray(x, dtype=float), what="point")
+        c = self._to_chart_checked(self.checked_state(x, "x"), what="point")
         a, r = self.psi_inverse(c, prior_weight=0.0)
         decay = np.exp(-self.gain_ * dt)
         return self.from_chart(self.psi(decay * a) + decay * r)
@@ -656,34 +750,34 @@ class SDSRM:
         Returns
         -------
         array, shape (*batch, n_steps, *point_shape)
-            Row 0 is ``x0``.
+            Row 0 is ``x0`` (for unit quaternions its representative nearest the goal: ``-x0``
+            where ``x0 . goal < 0``, the same rotation; the motion takes the short way round).
         """
         self._check_fitted()
-        if int(n_steps) < 1:
-            raise ValueError(f"n_steps must be >= 1, got {n_steps}")
-        n_steps = int(n_steps)
+        n_steps = whole_number(n_steps, "n_steps")
         rep = Reproduction(self, x0, mode)
         return rep.run(n_steps, self._check_dt(dt))
 
-    def _check_dt(self, dt: float | None) -> float:
-        if dt is None:
-            return self.dt_
-        if not (np.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive number, got {dt!r}")
-        return float(dt)
+    def _check_dt(self, dt: object) -> float:
+        return self.dt_ if dt is None else positive_number(dt, "dt")
 
     # --------------------------------------------------------------------- save / load
     def save(self, path: str | Path) -> None:
-        """Save the fitted model to a portable ``.npz`` file (no pickle)."""
-        with open(path, "wb") as fh:
-            np.savez(fh, **self.to_arrays())
+        """Save the fitted model to a portable ``.npz`` file (no pickle) at exactly ``path``.
+
+        The file is written whole to a temporary file beside it and then moved into place
+        (:func:`sdsrm.fileio.atomic_write_bytes`): a save that fails (no space, an I/O error)
+        leaves a file that was at ``path`` unchanged. An unfitted model raises
+        :class:`NotFittedError` before anything is written.
+        """
+        atomic_write_bytes(path, npz_bytes(self.to_arrays()))
 
     def to_arrays(self, prefix: str = "") -> dict[str, Array]:
         """Everything :meth:`from_arrays` needs, as plain arrays (keys prefixed by ``prefix``)."""
         self._check_fitted()
         config = {
             "format": "sdsrm-model",
-            "version": 1,
+            "version": FORMAT_VERSION,
             "manifold": manifold_to_spec(self.manifold),
             "n_components": self.n_components,
             "gain": self.gain,
@@ -717,56 +811,154 @@ class SDSRM:
 
     @classmethod
     def load(cls, path: str | Path) -> SDSRM:
-        """Load a model written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as data:
-            return cls.from_arrays({k: data[k] for k in data.files}, source=str(path))
+        """Load a model written by :meth:`save`.
+
+        Raises
+        ------
+        ModelFileError
+            A file that is not a valid model file, naming the file and the problem: not an
+            ``.npz`` archive, truncated, arrays missing, of the wrong shape, not finite or out
+            of range (a gain <= 0, covariances not SPD, weights not summing to 1, ...), an
+            unknown format version or manifold. Nothing in the file is unpickled.
+        OSError
+            The file does not exist or cannot be read.
+        """
+        return cls.from_arrays(read_npz(path), source=str(path))
 
     @classmethod
     def from_arrays(cls, data: dict[str, Array], source: str = "arrays", prefix: str = "") -> SDSRM:
-        """Rebuild a model from the arrays of :meth:`save` (keys optionally prefixed)."""
+        """Rebuild a model from the arrays of :meth:`save` (keys optionally prefixed), checking
+        everything; :class:`ModelFileError` naming ``source`` and the problem (see :meth:`load`)."""
         try:
-            config = json.loads(str(data[prefix + "config"]))
-        except KeyError:
-            raise ValueError(f"{source} is not an sdsrm model file (no '{prefix}config' entry)") from None
-        if config.get("format") != "sdsrm-model":
-            raise ValueError(f"{source} is not an sdsrm model file")
+            return cls._from_arrays(data, prefix)
+        except ModelFileError:
+            raise
+        except (ValueError, TypeError, KeyError, np.linalg.LinAlgError) as exc:
+            raise ModelFileError(f"{source}: {_describe(exc)}") from None
+
+    @classmethod
+    def _from_arrays(cls, data: dict[str, Array], prefix: str) -> SDSRM:
+        config = _config_entry(data, prefix + "config", "sdsrm-model", "an sdsrm model")
+        spec = config.get("manifold")
+        try:
+            manifold = manifold_from_spec(spec)
+        except ValueError as exc:
+            raise ValueError(f"bad manifold in '{prefix}config': {exc}") from None
         model = cls(
-            manifold_from_spec(config["manifold"]),
-            config["n_components"],
-            gain=config["gain"],
-            tangent_space=config["tangent_space"],
-            inverse=config["inverse"],
-            reg=config["reg"],
-            max_iter=config["max_iter"],
-            tol=config["tol"],
-            seed=config["seed"],
-            max_em_samples=config["max_em_samples"],
-            inverse_prior=config["inverse_prior"],
-            identity_reg=config["identity_reg"],
-            background_weight=config["background_weight"],
-            gate_floor=config["gate_floor"],
+            manifold,
+            _field(config, "n_components"),
+            gain=_field(config, "gain"),
+            tangent_space=_field(config, "tangent_space"),
+            inverse=_field(config, "inverse"),
+            reg=_field(config, "reg"),
+            max_iter=_field(config, "max_iter"),
+            tol=_field(config, "tol"),
+            seed=_field(config, "seed"),
+            max_em_samples=_field(config, "max_em_samples"),
+            inverse_prior=_field(config, "inverse_prior"),
+            identity_reg=_field(config, "identity_reg"),
+            background_weight=_field(config, "background_weight"),
+            gate_floor=_field(config, "gate_floor"),
             gate_dof=config.get("gate_dof"),  # absent in older files: Gaussian gates
         )
-        model.gain_ = float(config["gain_"])
-        model.dt_ = float(config["dt_"])
-        model.scale_ = float(config["scale_"])
-        model.reg_ = float(config["reg_"])
-        model.max_demo_speed_ = config.get("max_demo_speed_")  # absent in older files: no limit known
-        model.goal_ = np.asarray(data[prefix + "goal_train"], dtype=float)
-        model._set_mixture(
-            np.asarray(data[prefix + "weights"], dtype=float),
-            np.asarray(data[prefix + "means"], dtype=float),
-            np.asarray(data[prefix + "covariances"], dtype=float),
-        )
-        model._goal = np.asarray(data[prefix + "goal"], dtype=float)
+        model.gain_ = positive_number(_field(config, "gain_"), "gain_")
+        model.dt_ = positive_number(_field(config, "dt_"), "dt_")
+        model.scale_ = positive_number(_field(config, "scale_"), "scale_")
+        model.reg_ = real_number(_field(config, "reg_"), "reg_", lower=0.0)
+        speed = config.get("max_demo_speed_")  # absent in older files: no limit known
+        model.max_demo_speed_ = None if speed is None else real_number(speed, "max_demo_speed_", lower=0.0)
+        d = manifold.dim
+        n_mix = model.n_components + (1 if model.background_weight > 0.0 else 0)
+        if n_mix > MAX_FILE_COMPONENTS:
+            raise ValueError(f"n_components={model.n_components} is more than {MAX_FILE_COMPONENTS}")
+        weights = _array_entry(data, prefix + "weights", (n_mix,))
+        means = _array_entry(data, prefix + "means", (n_mix, 2 * d))
+        covariances = _array_entry(data, prefix + "covariances", (n_mix, 2 * d, 2 * d))
+        if not np.all(weights > 0.0) or abs(float(np.sum(weights)) - 1.0) > 1e-6:
+            raise ValueError(f"'{prefix}weights' must be positive and sum to 1, got {weights}")
+        asym = np.max(np.abs(covariances - np.swapaxes(covariances, 1, 2)), axis=(1, 2))
+        size = np.max(np.abs(covariances), axis=(1, 2))
+        min_eig = np.linalg.eigvalsh(0.5 * (covariances + np.swapaxes(covariances, 1, 2)))[:, 0]
+        bad = (asym > 1e-9 * size) | ~(min_eig > 1e-14 * size)
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            raise ValueError(
+                f"'{prefix}covariances' [{k}] is not symmetric positive definite "
+                f"(asymmetry {asym[k]:.3g}, smallest eigenvalue {min_eig[k]:.3g})"
+            )
+        model.goal_ = _point_entry(data, prefix + "goal_train", manifold)
+        goal = _point_entry(data, prefix + "goal", manifold)
+        if model.tangent_space == "goal":
+            model._check_not_antipodal(model.goal_, [(f"'{prefix}goal'", goal)], f"'{prefix}goal_train'")
+        model._set_mixture(weights, means, covariances)
+        model._goal = manifold.canonical(model.goal_, goal)
         model._update_chart()
+        chart = model._to_model if model.tangent_space == "goal" else model._goal_coords
+        finite = model._mixture_is_finite() and np.isfinite(model._backward_offset).all() and np.isfinite(chart).all()
+        if not finite:
+            raise ValueError("the mixture or the goal does not give a finite map")
         return model
-
     def __repr__(self) -> str:
         return (
             f"SDSRM({self.manifold!r}, n_components={self.n_components}, tangent_space="
             f"{self.tangent_space!r}, inverse={self.inverse!r})"
         )
+
+
+def _describe(exc: BaseException) -> str:
+    """An exception as a message for a file error (a missing key names the entry)."""
+    if isinstance(exc, KeyError):
+        return f"entry {exc.args[0]!r} is missing"
+    return str(exc)
+
+
+def _config_entry(data: dict[str, Array], key: str, kind: str, what: str) -> dict[str, object]:
+    """The JSON object stored as text under ``key``, checked to be of format ``kind``."""
+    if key not in data:
+        raise ValueError(f"not {what} file (no '{key}' entry)")
+    raw = data[key]
+    if raw.dtype.kind != "U" or raw.shape != ():
+        raise ValueError(f"'{key}' must be one text entry, got {raw.dtype} of shape {raw.shape}")
+    try:
+        config = json.loads(str(raw))
+    except ValueError as exc:  # json.JSONDecodeError is a ValueError
+        raise ValueError(f"'{key}' is not valid JSON ({exc})") from None
+    if not isinstance(config, dict) or config.get("format") != kind:
+        raise ValueError(f"not {what} file ('{key}' does not say format {kind!r})")
+    version = config.get("version", 1)
+    if version != FORMAT_VERSION:
+        raise ValueError(f"'{key}' has format version {version!r}; this sdsrm reads version {FORMAT_VERSION}")
+    return config
+
+
+def _field(config: dict[str, object], key: str) -> object:
+    if key not in config:
+        raise ValueError(f"the config has no {key!r} field")
+    return config[key]
+
+
+def _array_entry(data: dict[str, Array], key: str, shape: tuple[int, ...]) -> Array:
+    """The finite real array ``data[key]`` of exactly ``shape``, as float."""
+    if key not in data:
+        raise ValueError(f"entry '{key}' is missing")
+    raw = data[key]
+    if raw.dtype.kind not in "iuf":
+        raise ValueError(f"'{key}' has dtype {raw.dtype}; expected real numbers")
+    if raw.shape != shape:
+        raise ValueError(f"'{key}' has shape {raw.shape}; expected {shape}")
+    arr = raw.astype(float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"'{key}' contains NaN or inf")
+    return arr
+
+
+def _point_entry(data: dict[str, Array], key: str, manifold: Manifold) -> Array:
+    """A point of ``manifold`` stored under ``key``, finite and on the manifold."""
+    arr = _array_entry(data, key, manifold.point_shape)
+    viol = float(manifold.violation(arr))
+    if not viol <= manifold.default_atol:
+        raise ValueError(f"'{key}' is not on {manifold!r} (deviation {viol:.3g})")
+    return arr
 
 
 class Reproduction:
@@ -809,27 +1001,16 @@ class Reproduction:
         if mode not in ("closed_loop", "open_loop"):
             raise ValueError(f"mode must be 'closed_loop' or 'open_loop', got {mode!r}")
         if max_speed is not None:
-            if not (np.isfinite(max_speed) and max_speed > 0.0):
-                raise ValueError(f"max_speed must be a positive number, got {max_speed!r}")
+            max_speed = positive_number(max_speed, "max_speed")
             if mode != "closed_loop":
                 raise ValueError("max_speed needs mode='closed_loop' (the residual takes up what the limit holds back)")
         m = model.manifold
-        x0 = np.asarray(x0, dtype=float)
-        if x0.shape[x0.ndim - len(m.point_shape) :] != m.point_shape:
-            raise ValueError(f"start has shape {x0.shape}; expected (*batch, {', '.join(map(str, m.point_shape))})")
-        bad = ~np.isfinite(x0.reshape(-1, int(np.prod(m.point_shape)))).all(axis=1)
-        if np.any(bad):
-            raise ValueError(f"start {int(np.argmax(bad))} contains NaN or inf")
-        viol = np.atleast_1d(m.violation(x0))
-        tol = m.default_atol
-        if np.any(viol > tol):
-            j = int(np.argmax(viol > tol))
-            raise ValueError(f"start {j} is not on {m!r} (deviation {viol.reshape(-1)[j]:.3g})")
+        x0 = model.checked_state(x0, "x0")
         self.model = model
         self.mode: Mode = mode
         self.max_speed = None if max_speed is None else float(max_speed)
         self.batch_shape = x0.shape[: x0.ndim - len(m.point_shape)]
-        self.reanchor_tol = 1e-9 * model.scale_ if reanchor_tol is None else float(reanchor_tol)
+        self.reanchor_tol = 1e-9 * model.scale_ if reanchor_tol is None else real_number(reanchor_tol, "reanchor_tol", lower=0.0)
         c0 = model._to_chart_checked(m.projection(x0), what="start").reshape(-1, m.dim)
         if mode == "closed_loop":
             a_std, res, jac = model._inverse_std(c0 / model.scale_, None)
@@ -857,7 +1038,8 @@ class Reproduction:
         measured : array, shape (*batch, *point_shape), optional
             The actually measured point (closed loop). Where it differs from the current point by
             more than ``reanchor_tol`` (chart distance; default ``1e-9`` of the data scale), the state is
-            re-anchored on it first.
+            re-anchored on it first. Finite points on the manifold, of the batch's shape (unit
+            quaternions: either sign); ``ValueError`` naming ``measured`` otherwise.
 
         Returns
         -------
@@ -866,8 +1048,12 @@ class Reproduction:
         """
         model = self.model
         dt = model._check_dt(dt)
-        if measured is not None and self.mode == "closed_loop":
-            self._reanchor(np.asarray(measured, dtype=float))
+        if measured is not None:
+            meas = model.checked_state(measured, "measured")
+            if meas.shape != self.point.shape:
+                raise ValueError(f"measured has shape {meas.shape}; the reproduction's points have shape {self.point.shape}")
+            if self.mode == "closed_loop":
+                self._reanchor(meas)
         decay = np.exp(-model.gain_ * dt)
         if self.mode == "closed_loop":
             self.a = decay * self.a
@@ -891,7 +1077,7 @@ class Reproduction:
 
     def _reanchor(self, measured: Array) -> None:
         model = self.model
-        c_meas = model._to_chart_checked(model.manifold.projection(measured), what="measured point").reshape(-1, model.manifold.dim)
+        c_meas = model._to_chart_checked(model.manifold.projection(measured), what="measured").reshape(-1, model.manifold.dim)
         moved = np.linalg.norm(c_meas - self.c, axis=1) > self.reanchor_tol
         if not np.any(moved):
             return

@@ -5,11 +5,16 @@
 * :func:`resample` / :func:`subsample` — change the number of samples of a demonstration.
 * :func:`align_to_goal` — bring demonstrations whose end points differ to one common goal.
 * :func:`validate_demos` — the checks that name the demo and the sample of any bad input.
+* :func:`checked_points` / :func:`checked_point` — the same checks for states and goals given to a
+  model (starts, measured points, goals), naming the argument.
+* :func:`real_number` / :func:`positive_number` / :func:`whole_number` — scalar arguments.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+import numbers
+from collections.abc import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -20,10 +25,135 @@ from .manifolds.base import Array
 #: A unit quaternion (or sphere point) whose norm differs from 1 by more than this is rejected;
 #: smaller deviations (sensor round-off) are normalised away.
 UNIT_NORM_TOLERANCE = 1e-3
+_FLOAT64 = np.dtype(np.float64)
 
 
 class DemoError(ValueError):
     """Bad demonstration data; the message names the demo and the sample."""
+
+
+# ----------------------------------------------------------------------- scalar arguments
+def _is_real_scalar(value: object) -> bool:
+    if isinstance(value, (bool, np.bool_)):
+        return False  # True is an int to Python, never a meaningful number here
+    if isinstance(value, numbers.Real):
+        return True
+    return isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"
+
+
+def real_number(value: object, name: str, *, lower: float = -math.inf, strict: bool = False, upper: float = math.inf) -> float:
+    """``value`` as a float if it is one finite real number in the given range.
+
+    Parameters
+    ----------
+    value : object
+        Accepted: Python and numpy ints and floats, 0-d real arrays; refused: bools, strings,
+        complex numbers, arrays of several numbers, NaN and inf.
+    name : str
+        The argument's name, for the message.
+    lower, upper : float
+        The range: ``lower <= value <= upper`` (``lower < value`` with ``strict``).
+
+    Raises
+    ------
+    ValueError
+        Naming the argument, the range and the value given.
+    """
+    if _is_real_scalar(value):
+        f = float(value)  # type: ignore[arg-type]
+        if math.isfinite(f) and (f > lower if strict else f >= lower) and f <= upper:
+            return f
+    if lower == 0.0 and upper == math.inf:
+        rule = "a positive number" if strict else "a non-negative number"
+    else:
+        bounds = [f"{'>' if strict else '>='} {lower:g}"] if lower > -math.inf else []
+        bounds += [f"<= {upper:g}"] if upper < math.inf else []
+        rule = "a number " + " and ".join(bounds) if bounds else "a number"
+    raise ValueError(f"{name} must be {rule} (finite, real), got {value!r}")
+
+
+def positive_number(value: object, name: str) -> float:
+    """``value`` as a float if it is a finite number > 0 (see :func:`real_number`)."""
+    if type(value) is float and 0.0 < value < math.inf:
+        return value  # the common case, on the reproduction's hot path
+    return real_number(value, name, lower=0.0, strict=True)
+
+
+def whole_number(value: object, name: str, *, lower: int = 1) -> int:
+    """``value`` as an int if it is a whole number ``>= lower`` (ints, or floats such as ``10.0``)."""
+    if _is_real_scalar(value):
+        f = float(value)  # type: ignore[arg-type]
+        if math.isfinite(f) and f.is_integer() and f >= lower:
+            return int(value) if isinstance(value, numbers.Integral) else int(f)  # type: ignore[arg-type]
+    raise ValueError(f"{name} must be a whole number >= {lower}, got {value!r}")
+
+
+# ------------------------------------------------------------------------------ arrays
+def as_real_array(raw: object, name: str, error: type[ValueError] = ValueError) -> Array:
+    """``raw`` as a float array, refusing what would convert silently into other numbers.
+
+    Booleans, complex numbers (numpy would drop the imaginary part), text (``"1.5"`` would
+    parse), bytes, dates, structured and ragged data raise ``error`` naming ``name``.
+    """
+    if type(raw) is np.ndarray and raw.dtype == np.float64:
+        return raw
+    if raw is None or isinstance(raw, (str, bytes)):
+        raise error(f"{name} must be an array of numbers, got {type(raw).__name__}")
+    try:
+        arr = np.asarray(raw)
+    except (TypeError, ValueError) as exc:
+        raise error(f"{name} is not a numeric array: {exc}") from None
+    if arr.dtype.kind in "iuf":
+        return arr.astype(float, copy=False)
+    if arr.dtype.kind == "O":
+        # Python objects: only real numbers (not bools, complex or text) may convert.
+        if all(_is_real_scalar(v) for v in arr.flat):
+            return arr.astype(float)
+        bad = next(v for v in arr.flat if not _is_real_scalar(v))
+        raise error(f"{name} is not a numeric array: it holds {type(bad).__name__} {bad!r}")
+    kind = {"b": "booleans", "c": "complex numbers", "U": "text", "S": "bytes", "V": "structured data"}
+    raise error(f"{name} must hold real numbers, got {kind.get(arr.dtype.kind, 'dtype ' + str(arr.dtype))}")
+
+
+def checked_points(manifold: Manifold, x: object, name: str) -> Array:
+    """States given to a model, ``(*batch, *point_shape)``, checked: real numbers, the point
+    shape, finite, on ``manifold`` within its ``default_atol``.
+
+    Raises
+    ------
+    ValueError
+        Naming the argument (and the batch index of the first bad point).
+    """
+    ps = manifold.point_shape
+    if type(x) is np.ndarray and x.dtype is _FLOAT64 and x.shape == ps:
+        # One float point (the reproduction loop): Python floats unless something is wrong.
+        if manifold.point_violation(x) <= manifold.default_atol:
+            return x
+    arr = as_real_array(x, name)
+    if arr.ndim < len(ps) or arr.shape[arr.ndim - len(ps) :] != ps:
+        raise ValueError(f"{name} has shape {arr.shape}; {manifold!r} expects (*batch, {', '.join(map(str, ps))})")
+    flat = arr.reshape(-1, *ps)
+    finite = np.isfinite(flat.reshape(len(flat), -1)).all(axis=1)
+    where = (lambda j: name) if arr.shape == ps else (lambda j: f"{name}[{', '.join(map(str, np.unravel_index(j, arr.shape[: arr.ndim - len(ps)])))}]")
+    if not finite.all():
+        raise ValueError(f"{where(int(np.argmin(finite)))} contains NaN or inf")
+    viol = np.atleast_1d(manifold.violation(flat))
+    off = ~(viol <= manifold.default_atol)
+    if off.any():
+        j = int(np.argmax(off))
+        raise ValueError(f"{where(j)} is not on {manifold!r} (deviation {viol[j]:.3g}, at most {manifold.default_atol:g})")
+    return arr
+
+
+def checked_point(manifold: Manifold, x: object, name: str, error: type[ValueError] = ValueError) -> Array:
+    """One point of exactly ``point_shape`` (a goal), checked like a demonstration's sample
+    (unit norm within :data:`UNIT_NORM_TOLERANCE`, renormalised; SPD symmetrised)."""
+    arr = as_real_array(x, name, error)
+    if arr.shape != manifold.point_shape:
+        raise error(f"{name} has shape {arr.shape}; {manifold!r} expects {manifold.point_shape}")
+    if not np.all(np.isfinite(arr)):
+        raise error(f"{name} contains NaN or inf")
+    return _checked_points(manifold, arr[None], lambda j: name, error=error)[0]
 
 
 def make_quaternions_continuous(q: ArrayLike) -> Array:
@@ -122,27 +252,38 @@ def align_to_goal(
     return out, g
 
 
-def validate_demos(manifold: Manifold, demos: Sequence[ArrayLike]) -> list[Array]:
+def validate_demos(manifold: Manifold, demos: Iterable[ArrayLike]) -> list[Array]:
     """Check demonstrations and return them as float arrays (unit quaternions renormalised).
+
+    ``demos`` is a list (or any iterable: a generator is consumed, once) of arrays of shape
+    ``(L_d, *point_shape)``, or one array of one demonstration or of several of equal length.
 
     Raises
     ------
     DemoError
-        Naming the demo and the sample: wrong shapes, fewer than 2 samples, NaN or inf, points
-        off the manifold (norm far from 1, matrices not symmetric positive definite).
+        Naming the demo and the sample: not a collection of arrays, wrong shapes or dtypes
+        (complex, boolean, text), fewer than 2 samples, NaN or inf, points off the manifold
+        (norm far from 1, matrices not symmetric positive definite).
     """
-    if isinstance(demos, np.ndarray) and demos.ndim == len(manifold.point_shape) + 1:
-        demos = [demos]
+    ps = manifold.point_shape
+    expected = "(L, " + ", ".join(str(s) for s in ps) + ")"
+    if isinstance(demos, np.ndarray):
+        if demos.ndim == len(ps) + 1:
+            demos = [demos]
+        elif demos.ndim != len(ps) + 2:
+            raise DemoError(f"demos has shape {demos.shape}; pass a list of arrays of shape {expected}")
+    if demos is None or isinstance(demos, (str, bytes, Mapping)):
+        raise DemoError(f"demos must be a list of arrays of shape {expected}, got {type(demos).__name__}")
+    try:
+        demos = list(demos)
+    except TypeError:
+        raise DemoError(f"demos must be a list of arrays of shape {expected}, got {type(demos).__name__}") from None
     if len(demos) == 0:
         raise DemoError("no demonstrations given; pass a list of arrays of shape (L, *point_shape)")
-    expected = "(L, " + ", ".join(str(s) for s in manifold.point_shape) + ")"
     out: list[Array] = []
     for i, raw in enumerate(demos):
-        try:
-            d = np.array(raw, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise DemoError(f"demo {i} is not a numeric array: {exc}") from None
-        if d.ndim != len(manifold.point_shape) + 1 or d.shape[1:] != manifold.point_shape:
+        d = np.array(as_real_array(raw, f"demo {i}", DemoError), dtype=float, copy=True)
+        if d.ndim != len(ps) + 1 or d.shape[1:] != ps:
             raise DemoError(f"demo {i} has shape {d.shape}; {manifold!r} expects {expected}")
         if d.shape[0] < 2:
             raise DemoError(f"demo {i} has {d.shape[0]} sample(s); at least 2 are needed")
@@ -150,25 +291,28 @@ def validate_demos(manifold: Manifold, demos: Sequence[ArrayLike]) -> list[Array
         if np.any(bad):
             j = int(np.argmax(bad))
             raise DemoError(f"demo {i}, sample {j} contains NaN or inf")
-        out.append(_checked_points(manifold, d, f"demo {i}"))
+        out.append(_checked_points(manifold, d, lambda j, i=i: f"demo {i}, sample {j}"))
     return out
 
 
-def _checked_points(manifold: Manifold, d: Array, where: str, what: str = "") -> Array:
+def _checked_points(
+    manifold: Manifold, d: Array, where: Callable[[int], str], what: str = "", error: type[ValueError] = DemoError
+) -> Array:
     """Samples ``d`` (``(L, *point_shape)``, finite) checked to lie on ``manifold`` and cleaned.
 
     Unit vectors within :data:`UNIT_NORM_TOLERANCE` are renormalised, SPD matrices symmetrised;
-    products are checked factor by factor (``what`` names the factor in the message)."""
+    products are checked factor by factor (``what`` names the factor in the message);
+    ``where(j)`` names sample ``j``."""
     if isinstance(manifold, Product):
         parts = manifold._split(d)
-        return manifold._join([_checked_points(f, p, where, f" ({f!r} part)") for f, p in zip(manifold.factors, parts)])
+        return manifold._join([_checked_points(f, p, where, f" ({f!r} part)", error) for f, p in zip(manifold.factors, parts)])
     if isinstance(manifold, Sphere):
         norms = np.linalg.norm(d, axis=1)
         off = np.abs(norms - 1.0) > UNIT_NORM_TOLERANCE
         if np.any(off):
             j = int(np.argmax(off))
-            raise DemoError(
-                f"{where}, sample {j}{what} has norm {norms[j]:.6g}; {manifold!r} expects unit norm "
+            raise error(
+                f"{where(j)}{what} has norm {norms[j]:.6g}; {manifold!r} expects unit norm "
                 f"(within {UNIT_NORM_TOLERANCE:g})"
             )
         return d / norms[:, None]
@@ -178,20 +322,21 @@ def _checked_points(manifold: Manifold, d: Array, where: str, what: str = "") ->
         if np.any(off):
             j = int(np.argmax(off))
             eig = np.linalg.eigvalsh(0.5 * (d[j] + d[j].T))
-            raise DemoError(
-                f"{where}, sample {j}{what} is not symmetric positive definite "
+            raise error(
+                f"{where(j)}{what} is not symmetric positive definite "
                 f"(asymmetry {np.abs(d[j] - d[j].T).max():.3g}, smallest eigenvalue {eig[0]:.3g})"
             )
         return 0.5 * (d + np.swapaxes(d, 1, 2))
     return d
 
 
-def consistent_quaternions(manifold: Manifold, demos: Sequence[Array]) -> list[Array]:
+def consistent_quaternions(manifold: Manifold, demos: Sequence[Array], reference: Array | None = None) -> list[Array]:
     """Unit quaternions (also a product's quaternion factors) made sign-continuous within each
-    demo, and each demo put in the hemisphere of the first demo's end (``q`` and ``-q`` are one
-    rotation); other manifolds are returned unchanged."""
+    demo, and each demo put in the hemisphere of ``reference`` by its end (``q`` and ``-q`` are
+    one rotation); default reference: the first demo's end. Other manifolds are returned unchanged."""
     out = [make_continuous(manifold, d) for d in demos]
-    return [_same_hemisphere(manifold, d, out[0][-1]) for d in out]
+    ref = out[0][-1] if reference is None else reference
+    return [_same_hemisphere(manifold, d, ref) for d in out]
 
 
 def _same_hemisphere(m: Manifold, demo: Array, ref: Array) -> Array:

@@ -11,23 +11,36 @@ w first) four SDS-RM models are trained:
 :meth:`PoseSkill.start` returns an online generator that, step by step, gives the desired pose,
 velocity and stiffness for a Cartesian impedance controller; goal switching moves the position
 and orientation goals (the stiffness keeps its learned profile).
+
+Orientations: ``q`` and ``-q`` are one rotation, and the skill treats them so. Demonstrations
+may come with either sign, or with sign flips in the middle; a start ``q0``, a measured
+orientation or a new goal may have either sign: each is taken as its representative nearest the
+goal (:meth:`sdsrm.manifolds.UnitQuaternion.canonical`), so the robot always turns the short way
+(at most 180 degrees), and a start at ``-goal`` is at the goal. The desired orientations are
+given on the goal's side.
 """
 
 from __future__ import annotations
 
+import inspect
 import json
 import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .fileio import ModelFileError, atomic_write_bytes, npz_bytes, read_npz
 from .manifolds import SPD, Euclidean, UnitQuaternion, quat_conjugate, quat_log, quat_multiply
 from .manifolds.base import Array
-from .model import SDSRM, NotFittedError, Reproduction
-from .preprocess import DemoError, consistent_quaternions, resample, validate_demos
+from .model import FORMAT_VERSION, SDSRM, NotFittedError, Reproduction, _array_entry, _config_entry, _describe, _field, _point_entry
+from .preprocess import DemoError, consistent_quaternions, positive_number, real_number, resample, validate_demos, whole_number
 from .stiffness import stiffness_from_demos
+
+T = TypeVar("T")
 
 #: A measured pose further than this from the desired one re-anchors the skill (a push).
 REANCHOR_DISTANCE_M = 0.02
@@ -51,6 +64,11 @@ MOTION_OPTIONS: dict[str, float] = {"gate_floor": 0.003, "background_weight": 0.
 #: 0.87 rad/s against limits of 0.43 m/s and 1.02 rad/s); with Gaussian gates they would not
 #: (2.9 m/s, 6.5 rad/s). Starts further away move faster legitimately and are slowed down.
 SPEED_LIMIT_FACTOR = 2.0
+#: The :class:`sdsrm.SDSRM` options ``motion_options`` may set (the skill sets the others).
+MOTION_OPTION_NAMES = frozenset(
+    name for name, p in inspect.signature(SDSRM.__init__).parameters.items()
+    if p.kind is inspect.Parameter.KEYWORD_ONLY and name not in ("gain", "seed")
+)
 
 
 @dataclass(frozen=True)
@@ -117,44 +135,66 @@ class PoseSkill:
         motion_options: dict[str, float] | None = None,
         speed_limit_factor: float | None = SPEED_LIMIT_FACTOR,
     ) -> None:
-        if speed_limit_factor is not None and not (np.isfinite(speed_limit_factor) and speed_limit_factor > 0):
-            raise ValueError(f"speed_limit_factor must be a positive number or None, got {speed_limit_factor}")
-        for name, value in (("k_p_goal", k_p_goal), ("k_o_goal", k_o_goal)):
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive number, got {value}")
-        self.n_components = int(n_components)
-        self.k_p_goal = float(k_p_goal)
-        self.k_o_goal = float(k_o_goal)
-        self.k_p_min = float(k_p_min)
-        self.k_o_min = float(k_o_min)
-        self.gain = gain
-        self.seed = int(seed)
-        self.motion_options = dict(MOTION_OPTIONS if motion_options is None else motion_options)
-        self.speed_limit_factor = None if speed_limit_factor is None else float(speed_limit_factor)
+        self.n_components = whole_number(n_components, "n_components")
+        self.k_p_goal = positive_number(k_p_goal, "k_p_goal")
+        self.k_o_goal = positive_number(k_o_goal, "k_o_goal")
+        self.k_p_min = real_number(k_p_min, "k_p_min", lower=0.0, strict=True, upper=self.k_p_goal)
+        self.k_o_min = real_number(k_o_min, "k_o_min", lower=0.0, strict=True, upper=self.k_o_goal)
+        self.gain = None if gain is None else positive_number(gain, "gain")
+        self.seed = whole_number(seed, "seed", lower=0)
+        options = MOTION_OPTIONS if motion_options is None else motion_options
+        if not isinstance(options, dict) or not set(options) <= MOTION_OPTION_NAMES:
+            unknown = sorted(set(options) - MOTION_OPTION_NAMES) if isinstance(options, dict) else options
+            raise ValueError(f"motion_options must be a dict of SDSRM options {sorted(MOTION_OPTION_NAMES)}; got {unknown!r}")
+        # Checked now, by the estimator that will use them, rather than at the first fit.
+        SDSRM(Euclidean(3), self.n_components, gain=self.gain, seed=self.seed, **options)
+        self.motion_options = dict(options)
+        self.speed_limit_factor = None if speed_limit_factor is None else positive_number(speed_limit_factor, "speed_limit_factor")
 
     # ----------------------------------------------------------------------------- fit
-    def fit(self, positions: list[ArrayLike], orientations: list[ArrayLike], dt: float) -> PoseSkill:
+    def fit(self, positions: Iterable[ArrayLike], orientations: Iterable[ArrayLike], dt: float) -> PoseSkill:
         """Learn the skill from pose demonstrations.
 
         Parameters
         ----------
         positions : list of array, shape (L_d, 3)
+            Any iterable (a generator is consumed once).
         orientations : list of array, shape (L_d, 4)
             Unit quaternions ``(w, x, y, z)``, the same number of samples as the positions of
-            the same demonstration.
+            the same demonstration; either sign, and sign flips within a demonstration, give the
+            same skill (see the module docstring).
         dt : float
-            Sampling time (s).
+            Sampling time (s), a finite number > 0.
 
         Returns
         -------
         PoseSkill
             ``self``; ``fit_report`` holds training times and reproduction errors.
+
+        Raises
+        ------
+        DemoError
+            Bad demonstrations, naming the demo, the sample and whether positions or
+            orientations (see :meth:`sdsrm.SDSRM.fit`).
+        ValueError
+            A bad ``dt``.
         """
+        saved = dict(self.__dict__)
+        try:
+            return self._fit(positions, orientations, dt)
+        except BaseException:
+            # A failed fit leaves the skill as it was (fitted or not), never half updated.
+            self.__dict__.clear()
+            self.__dict__.update(saved)
+            raise
+
+    def _fit(self, positions: Iterable[ArrayLike], orientations: Iterable[ArrayLike], dt: float) -> PoseSkill:
         t0 = time.perf_counter()
-        if len(positions) != len(orientations):
-            raise DemoError(f"{len(positions)} position demos but {len(orientations)} orientation demos")
-        pos = validate_demos(Euclidean(3), positions)
-        ori = validate_demos(UnitQuaternion(), orientations)
+        dt = positive_number(dt, "dt")
+        pos = _named("positions", validate_demos, Euclidean(3), positions)
+        ori = _named("orientations", validate_demos, UnitQuaternion(), orientations)
+        if len(pos) != len(ori):
+            raise DemoError(f"{len(pos)} position demos but {len(ori)} orientation demos")
         for i, (p, q) in enumerate(zip(pos, ori)):
             if len(p) != len(q):
                 raise DemoError(f"demo {i} has {len(p)} positions but {len(q)} orientations")
@@ -168,11 +208,11 @@ class PoseSkill:
         times = {}
         t = time.perf_counter()
         if moves_p:
-            self.position_model = SDSRM(Euclidean(3), self.n_components, **kw).fit(pos, dt)
+            self.position_model = _named("positions", SDSRM(Euclidean(3), self.n_components, **kw).fit, pos, dt)
         times["position_s"] = time.perf_counter() - t
         t = time.perf_counter()
         if moves_q:
-            self.orientation_model = SDSRM(UnitQuaternion(), self.n_components, **kw).fit(ori, dt)
+            self.orientation_model = _named("orientations", SDSRM(UnitQuaternion(), self.n_components, **kw).fit, ori, dt)
         times["orientation_s"] = time.perf_counter() - t
         gain = (self.position_model if moves_p else self.orientation_model).gain_
         if not moves_p:
@@ -259,20 +299,24 @@ class PoseSkill:
     @goal_orientation.setter
     def goal_orientation(self, q: ArrayLike) -> None:
         self._check_fitted()
-        q = np.asarray(q, dtype=float)
-        norm = np.linalg.norm(q)
-        if q.shape != (4,) or not np.isfinite(norm) or abs(norm - 1.0) > 1e-3:
-            raise ValueError(f"goal orientation must be a unit quaternion (w, x, y, z), got {q}")
-        self.orientation_model.goal = q / norm
+        try:
+            self.orientation_model.goal = q
+        except ValueError as exc:
+            raise ValueError(f"goal orientation must be a unit quaternion (w, x, y, z): {exc}") from None
 
     # ------------------------------------------------------------------------ reproduce
     def start(self, p0: ArrayLike, q0: ArrayLike) -> PoseReproduction:
-        """An online generator of desired poses from the pose ``(p0, q0)``."""
+        """An online generator of desired poses from the pose ``(p0, q0)``.
+
+        ``p0`` shape (3,), ``q0`` shape (4,), finite, ``q0`` of unit norm (either sign: the
+        motion turns the short way round); ``ValueError`` naming the argument otherwise.
+        """
         self._check_fitted()
-        return PoseReproduction(self, np.asarray(p0, dtype=float), np.asarray(q0, dtype=float))
+        return PoseReproduction(self, p0, q0)
 
     def rollout(self, p0: ArrayLike, q0: ArrayLike, n_steps: int, dt: float | None = None) -> list[DesiredPose]:
         """``n_steps`` desired poses from ``(p0, q0)``, the first at the start."""
+        n_steps = whole_number(n_steps, "n_steps")
         rep = self.start(p0, q0)
         out = [rep.current]
         for _ in range(n_steps - 1):
@@ -283,14 +327,19 @@ class PoseSkill:
     _PARTS = ("position_model", "orientation_model", "stiffness_p_model", "stiffness_o_model")
 
     def save(self, path: str | Path) -> None:
-        """Save all four systems to one ``.npz`` file (no pickle)."""
+        """Save all four systems to one ``.npz`` file (no pickle) at exactly ``path``.
+
+        Written whole to a temporary file beside it, then moved into place
+        (:func:`sdsrm.fileio.atomic_write_bytes`): a failed save leaves a file that was at
+        ``path`` unchanged; an unfitted skill raises :class:`NotFittedError` before writing.
+        """
         self._check_fitted()
         arrays: dict[str, Array] = {}
         for part in self._PARTS:
             arrays.update(getattr(self, part).to_arrays(prefix=part + "/"))
         meta = {
             "format": "sdsrm-pose-skill",
-            "version": 1,
+            "version": FORMAT_VERSION,
             "n_components": self.n_components,
             "k_p_goal": self.k_p_goal,
             "k_o_goal": self.k_o_goal,
@@ -303,43 +352,84 @@ class PoseSkill:
             "dt_": self.dt_,
             "fit_report": self.fit_report,
         }
-        arrays["skill"] = np.array(json.dumps(meta))
+        arrays["skill"] = np.array(json.dumps(meta))  # text, so no pickle
         arrays["default_start_p"], arrays["default_start_q"] = self.default_start_
         arrays["stiffness_profile_p"] = self.stiffness_profile_p_
         arrays["stiffness_profile_o"] = self.stiffness_profile_o_
-        with open(path, "wb") as fh:
-            np.savez(fh, **arrays)
+        atomic_write_bytes(path, npz_bytes(arrays))
 
     @classmethod
     def load(cls, path: str | Path) -> PoseSkill:
-        """Load a skill written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as data:
-            files = {k: data[k] for k in data.files}
-        if "skill" not in files:
-            raise ValueError(f"{path} is not an sdsrm pose-skill file")
-        meta = json.loads(str(files["skill"]))
-        if meta.get("format") != "sdsrm-pose-skill":
-            raise ValueError(f"{path} is not an sdsrm pose-skill file")
+        """Load a skill written by :meth:`save`.
+
+        Raises
+        ------
+        ModelFileError
+            Not a valid pose-skill file, naming the file and the problem (as
+            :meth:`sdsrm.SDSRM.load`, for each of the four systems, plus the skill's own
+            entries: the stiffness profiles SPD, the default start a finite pose).
+        OSError
+            The file does not exist or cannot be read.
+        """
+        source = str(path)
+        files = read_npz(path)
+        try:
+            return cls._from_files(files, source)
+        except ModelFileError:
+            raise
+        except (ValueError, TypeError, KeyError, np.linalg.LinAlgError) as exc:
+            raise ModelFileError(f"{source}: {_describe(exc)}") from None
+
+    @classmethod
+    def _from_files(cls, files: dict[str, Array], source: str) -> PoseSkill:
+        meta = _config_entry(files, "skill", "sdsrm-pose-skill", "an sdsrm pose-skill")
         skill = cls(
-            meta["n_components"],
-            k_p_goal=meta["k_p_goal"],
-            k_o_goal=meta["k_o_goal"],
-            k_p_min=meta["k_p_min"],
-            k_o_min=meta["k_o_min"],
-            gain=meta["gain"],
-            seed=meta["seed"],
-            motion_options=meta["motion_options"],
+            _field(meta, "n_components"),
+            k_p_goal=_field(meta, "k_p_goal"),
+            k_o_goal=_field(meta, "k_o_goal"),
+            k_p_min=_field(meta, "k_p_min"),
+            k_o_min=_field(meta, "k_o_min"),
+            gain=_field(meta, "gain"),
+            seed=_field(meta, "seed"),
+            motion_options=_field(meta, "motion_options"),
             # Skills saved before the limit existed ran without one.
             speed_limit_factor=meta.get("speed_limit_factor"),
         )
+        expected = {"position_model": Euclidean(3), "orientation_model": UnitQuaternion(), "stiffness_p_model": SPD(3), "stiffness_o_model": SPD(3)}
         for part in cls._PARTS:
-            setattr(skill, part, SDSRM.from_arrays(files, source=str(path), prefix=part + "/"))
-        skill.dt_ = float(meta["dt_"])
-        skill.fit_report = meta["fit_report"]
-        skill.default_start_ = (files["default_start_p"], files["default_start_q"])
-        skill.stiffness_profile_p_ = files["stiffness_profile_p"]
-        skill.stiffness_profile_o_ = files["stiffness_profile_o"]
+            model = SDSRM.from_arrays(files, source=source, prefix=part + "/")
+            if repr(model.manifold) != repr(expected[part]):
+                raise ValueError(f"'{part}' is a model on {model.manifold!r}; a pose skill's is on {expected[part]!r}")
+            setattr(skill, part, model)
+        skill.dt_ = positive_number(_field(meta, "dt_"), "dt_")
+        report = _field(meta, "fit_report")
+        if not isinstance(report, dict):
+            raise ValueError(f"'fit_report' must be a JSON object, got {type(report).__name__}")
+        skill.fit_report = report
+        skill.default_start_ = (_point_entry(files, "default_start_p", Euclidean(3)), _point_entry(files, "default_start_q", UnitQuaternion()))
+        for name, attr in (("stiffness_profile_p", "stiffness_profile_p_"), ("stiffness_profile_o", "stiffness_profile_o_")):
+            raw = files.get(name)
+            length = raw.shape[0] if raw is not None and raw.ndim == 3 else -1
+            profile = _array_entry(files, name, (max(length, 1), 3, 3))
+            if length < 1 or not np.all(SPD(3).violation(profile) <= SPD(3).default_atol):
+                raise ValueError(f"'{name}' must be a list of symmetric positive definite 3x3 matrices")
+            setattr(skill, attr, profile)
         return skill
+
+
+def _named(name: str, fn: Callable[..., T], *args: object) -> T:
+    """``fn(*args)`` with a ``DemoError`` prefixed by ``name`` (positions or orientations)."""
+    try:
+        return fn(*args)
+    except DemoError as exc:
+        raise DemoError(f"{name}: {exc}") from None
+
+
+def _checked_part(check: Callable[[object, str], Array], name: str, x: object, shape: tuple[int, ...]) -> Array:
+    """``check(x, name)`` for one pose part of exactly ``shape`` (a skill is not batched)."""
+    if np.shape(x) != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {np.shape(x)}")
+    return check(x, name)
 
 
 class PoseReproduction:
@@ -351,10 +441,12 @@ class PoseReproduction:
         The latest desired pose, velocity and stiffness.
     """
 
-    def __init__(self, skill: PoseSkill, p0: Array, q0: Array) -> None:
+    def __init__(self, skill: PoseSkill, p0: ArrayLike, q0: ArrayLike) -> None:
         self.skill = skill
         tol_p = REANCHOR_DISTANCE_M
         tol_q = REANCHOR_ANGLE_RAD / 2.0  # chart coordinates of quaternions are half angles
+        p0 = _checked_part(skill.position_model.checked_state, "p0", p0, (3,))
+        q0 = _checked_part(skill.orientation_model.checked_state, "q0", q0, (4,))
         self._pos: Reproduction = skill.position_model.start(p0, reanchor_tol=tol_p, max_speed=skill._speed_limit(skill.position_model))
         self._ori: Reproduction = skill.orientation_model.start(q0, reanchor_tol=tol_q, max_speed=skill._speed_limit(skill.orientation_model))
         kp0 = skill.stiffness_profile_p_[0]
@@ -389,11 +481,13 @@ class PoseReproduction:
         desired position and orientation move at most ``speed_limit_factor`` times as fast as
         the fastest demonstration (see :class:`sdsrm.model.Reproduction`, ``max_speed``).
         """
-        dt = self.skill.dt_ if dt is None else float(dt)
-        p = self._pos.step(dt, measured=measured_p)
+        dt = self.skill.dt_ if dt is None else positive_number(dt, "dt")
+        # Both measurements are checked before either system moves.
+        if measured_p is not None:
+            measured_p = _checked_part(self.skill.position_model.checked_state, "measured_p", measured_p, (3,))
         if measured_q is not None:
-            mq = np.asarray(measured_q, dtype=float)
-            measured_q = mq if np.dot(mq, self._ori.point) >= 0 else -mq
+            measured_q = _checked_part(self.skill.orientation_model.checked_state, "measured_q", measured_q, (4,))
+        p = self._pos.step(dt, measured=measured_p)
         q = self._ori.step(dt, measured=measured_q)
         kp = self._kp.step(dt)
         ko = self._ko.step(dt)

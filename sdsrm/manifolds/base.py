@@ -10,6 +10,9 @@ Conventions, written once:
 * *Coordinates* are flat vectors of length ``dim`` that represent a tangent vector in a fixed
   basis of the tangent space at ``base`` (``to_coords`` / ``from_coords``). The learning code
   of :mod:`sdsrm` only ever sees coordinates, so it is the same for every manifold.
+* Where several arrays stand for one thing (``q`` and ``-q`` are one rotation), :meth:`canonical`
+  picks the one nearest a reference point; a model applies it, with its goal as the reference,
+  to every state that enters it.
 """
 
 from __future__ import annotations
@@ -125,6 +128,30 @@ class Manifold(ABC):
     def exp_coords(self, base: ArrayLike, c: ArrayLike) -> Array:
         """``exp(base, from_coords(base, c))``; shape ``(..., *point_shape)``."""
         return self.exp(base, self.from_coords(base, c))
+
+    def point_violation(self, x: Array) -> float:
+        """:meth:`violation` of one float point ``x`` (shape ``point_shape``) as a Python float.
+
+        Spheres and Euclidean spaces compute it with Python floats: it guards every call of a
+        model's reproduction loop.
+        """
+        return float(self.violation(x))
+
+    def canonical(self, base: ArrayLike, x: ArrayLike) -> Array:
+        """The representative of ``x`` nearest ``base``, where several arrays are one point.
+
+        Every point has one representative here, so this returns ``x``;
+        :class:`~sdsrm.manifolds.UnitQuaternion` returns ``-x`` where ``x . base < 0``.
+
+        Parameters
+        ----------
+        base, x : array, shape (..., *point_shape)
+
+        Returns
+        -------
+        array, shape (..., *point_shape)
+        """
+        return np.asarray(x, dtype=float)
 
     def belongs(self, x: ArrayLike, atol: float | None = None) -> NDArray[np.bool_]:
         """Whether each point lies on the manifold within ``atol``; shape ``(...)``."""

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -44,6 +46,11 @@ class Euclidean(Manifold):
     def violation(self, x: ArrayLike) -> Array:
         x = np.asarray(x, dtype=float)
         return np.where(np.all(np.isfinite(x), axis=-1), 0.0, np.inf)
+
+    def point_violation(self, x: Array) -> float:
+        if x.ndim == 1 and math.isfinite(sum(x.tolist())):
+            return 0.0
+        return float(np.where(np.all(np.isfinite(x)), 0.0, np.inf))  # the sum may overflow
 
     def identity(self) -> Array:
         return np.zeros(self.n)

@@ -92,6 +92,9 @@ class Product(Manifold):
     def projection(self, x: ArrayLike) -> Array:
         return self._join(self._map(Manifold.projection, x))
 
+    def canonical(self, base: ArrayLike, x: ArrayLike) -> Array:
+        return self._join(self._map(Manifold.canonical, base, x))
+
     def identity(self) -> Array:
         return self._join([f.identity() for f in self.factors])
 

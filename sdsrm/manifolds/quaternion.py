@@ -7,9 +7,17 @@ Tangent coordinates at ``g`` are 3-vectors ``omega`` with (the authors' conventi
 where ``exp(omega) = (cos|omega|, sin|omega| omega/|omega|)``: the **half angle**, so the
 rotation angle of ``exp(omega)`` is ``2 |omega|``. The ambient tangent vector of ``omega``
 at ``g`` is the 4-vector ``(0, omega) * g``; with it, every map agrees with :class:`Sphere`
-(3) and the distance is ``arccos(q . g)``. ``q`` and ``-q`` are different points here (the
-same rotation): make demonstrations sign-continuous first
-(:func:`sdsrm.preprocess.make_quaternions_continuous`).
+(3) and the distance is ``arccos(q . g)``.
+
+``q`` and ``-q`` are one rotation but different points of S^3: ``Log_g(-q)`` is the long way
+round. The rule, applied by :class:`sdsrm.SDSRM` and :class:`sdsrm.skill.PoseSkill` wherever a
+quaternion enters the model: the representative nearest the goal
+(:meth:`UnitQuaternion.canonical`, ``q . g >= 0``) for starts, measured orientations, the
+points of :meth:`~sdsrm.SDSRM.velocity` and :meth:`~sdsrm.SDSRM.step`, and a new goal (on the
+side of the training goal); a start at ``-g`` is the goal. Demonstrations are made
+sign-continuous (:func:`sdsrm.preprocess.make_quaternions_continuous`) and each is taken, as a
+whole, in the hemisphere of the goal, so a demonstration that turns further than 180 degrees
+keeps its way round; reproductions always take the short way (at most 180 degrees).
 
 Speed: the reproduction loop calls these maps on one point at a time, where each numpy call
 costs about a microsecond. So :func:`quat_multiply`, :func:`quat_exp`, :func:`quat_log` and
@@ -21,6 +29,7 @@ few whole-array numpy calls.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Sequence
 
 import numpy as np
@@ -228,6 +237,14 @@ class UnitQuaternion(Sphere):
             return np.array(_normalized_1(_mul_1(_exp_1(c.tolist()), base.tolist())))
         q = quat_multiply(quat_exp(c), base)
         return q / _norm(q)
+
+    def canonical(self, base: ArrayLike, x: ArrayLike) -> Array:
+        """``x`` or ``-x``, whichever is nearer ``base`` (``x . base >= 0``): the same rotation."""
+        if type(x) is np.ndarray and type(base) is np.ndarray and x.ndim == 1 and base.ndim == 1 and x.size == 4:
+            return -x if sum(map(operator.mul, x.tolist(), base.tolist())) < 0.0 else x
+        x = np.asarray(x, dtype=float)
+        dot = np.einsum("...i,...i->...", x, np.asarray(base, dtype=float))
+        return np.where((dot < 0.0)[..., None], -x, x)
 
     def identity(self) -> Array:
         return np.array([1.0, 0.0, 0.0, 0.0])

@@ -7,6 +7,8 @@ orthonormal basis given by the columns of a reflection that maps the north pole
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -113,6 +115,12 @@ class Sphere(Manifold):
         x = np.asarray(x, dtype=float)
         err = np.abs(np.linalg.norm(x, axis=-1) - 1.0)
         return np.where(np.all(np.isfinite(x), axis=-1), err, np.inf)
+
+    def point_violation(self, x: Array) -> float:
+        if x.ndim == 1:
+            norm = math.hypot(*x.tolist())  # inf for inf, NaN for NaN
+            return abs(norm - 1.0) if math.isfinite(norm) else math.inf
+        return float(self.violation(x))
 
     def projection(self, x: ArrayLike) -> Array:
         x = np.asarray(x, dtype=float)

@@ -241,14 +241,16 @@ def test_other_bad_input() -> None:
         with pytest.raises(NotFittedError, match="not fitted"):
             call()
     model.fit(demos, DT)
-    antipode = -model.goal
+    # -goal is the goal's rotation: the reproduction stays there
+    assert np.allclose(model.rollout(-model.goal, 10), model.goal, atol=1e-12)
+    sphere = SDSRM(Sphere(2), 8).fit(synthetic_demos(Sphere(2)), DT)
     with pytest.raises(ValueError, match="start 0 is antipodal to the goal"):
-        model.rollout(antipode, 10)
-    with pytest.raises(ValueError, match="start 1 contains NaN"):
+        sphere.rollout(-sphere.goal, 10)
+    with pytest.raises(ValueError, match=r"x0\[1\] contains NaN"):
         model.rollout(np.stack([demos[0][0], np.full(4, np.nan)]), 10)
     with pytest.raises(ValueError, match="not on UnitQuaternion"):
         model.rollout(np.array([1.0, 1.0, 0.0, 0.0]), 10)
-    with pytest.raises(ValueError, match="expected"):
+    with pytest.raises(ValueError, match=r"x0 has shape \(3,\); UnitQuaternion\(\) expects"):
         model.rollout(np.zeros(3), 10)
     with pytest.raises(ValueError, match="goal"):
         model.goal = np.array([2.0, 0, 0, 0])
@@ -315,7 +317,7 @@ def test_speed_limit_holds_and_the_motion_still_converges(manifold: Manifold) ->
     starts = np.concatenate([np.stack([d[0] for d in demos]), random_points(manifold, model.goal, 6, seed=3, max_dist=far_distance(manifold))])
     limit = 0.3 * model.max_demo_speed_  # tight: acts on every path
     rep = model.start(starts, max_speed=limit)
-    chart = [model.to_chart(starts)]
+    chart = [model.to_chart(rep.point)]  # the starts, unit quaternions on the goal's side
     for _ in range(1500):
         rep.step()
         chart.append(model.to_chart(rep.point))
@@ -331,7 +333,7 @@ def test_speed_limit_holds_and_the_motion_still_converges(manifold: Manifold) ->
     # A limit that never acts changes nothing: the same steps to the bit, the rollout to round-off.
     loose = model.start(starts, max_speed=1e6 * model.max_demo_speed_).run(60, DT)
     free = model.start(starts)
-    stepped = np.stack([starts] + [free.step() for _ in range(59)], axis=1)
+    stepped = np.stack([free.point] + [free.step() for _ in range(59)], axis=1)
     assert np.array_equal(loose, stepped)
     assert np.allclose(loose, model.rollout(starts, 60), atol=1e-12)
 
