@@ -76,6 +76,11 @@ ANTIPODE_MARGIN = 1e-6
 #: A demonstration that starts closer to its goal than this fraction of its farthest sample
 #: returns to where it started (a loop): the base state starts at the goal and never moves.
 LOOP_FRACTION = 1e-2
+#: States further than this many data scales (``scale_``) from the goal are refused: the
+#: map's quadratic forms would overflow (NaN) not far beyond.
+MAX_STATE_SCALES = 1e12
+#: Demonstrations whose chart coordinates exceed this are refused (their squares overflow).
+MAX_DEMO_COORD = 1e150
 #: The model file format that :meth:`SDSRM.save` writes and :meth:`SDSRM.load` reads.
 FORMAT_VERSION = 1
 #: Largest manifold dimension and number of Gaussians a model file may declare.
@@ -322,6 +327,12 @@ class SDSRM:
         self._goal = g.copy()
         self._update_chart()
         coords = [self._to_chart_checked(d, what="demo", index=i) for i, d in enumerate(clean)]
+        peak = max(float(np.max(np.abs(c))) for c in coords)
+        if not peak <= MAX_DEMO_COORD:
+            raise DemoError(
+                f"the demonstrations are too far from the goal to be represented: chart coordinates up to "
+                f"{peak:.3g} (at most {MAX_DEMO_COORD:g}); rescale the data"
+            )
         for i, c in enumerate(coords):
             reach = float(np.max(np.linalg.norm(c, axis=1)))
             begin = float(np.linalg.norm(c[0]))
@@ -350,11 +361,8 @@ class SDSRM:
         base = [c[0][None, :] * np.exp(-k * dt * np.arange(len(c)))[:, None] for c in coords]
         a = np.concatenate(base)
         b = np.concatenate(coords)
-        peak = float(np.max(np.abs(b)))
         if not peak > 0.0:
             raise DemoError("the demonstrations do not move: every sample is at the goal")
-        if not math.isfinite(peak):
-            raise DemoError(f"the demonstrations are too far from the goal to be represented ({peak:.3g} in chart units)")
         # RMS computed on b / peak: b * b could underflow to 0 or overflow to inf.
         scale = peak * float(np.sqrt(np.mean((b / peak) ** 2)))
         self.scale_ = scale
@@ -517,9 +525,13 @@ class SDSRM:
             return m.exp_coords(self._goal, c.dot(self._from_model.T))
         return m.exp_coords(self._origin, c + self._goal_coords)
 
-    def _to_chart_checked(self, x: Array, what: str, index: int | None = None) -> Array:
-        """:meth:`to_chart` that rejects points at the antipode of the goal (spheres)."""
+    def _to_chart_checked(self, x: Array, what: str, index: int | None = None, bounded: str | None = None) -> Array:
+        """:meth:`to_chart` that rejects points at the antipode of the goal (spheres) and, for
+        states of a fitted model (``bounded``: the argument's name), points further than
+        :data:`MAX_STATE_SCALES` data scales from it."""
         c = self.to_chart(x)
+        if bounded is not None:
+            self._check_bounded(c, bounded)
         m = self.manifold
         ref = self._goal if self.tangent_space == "goal" else self._origin
         if isinstance(m, Sphere) and x.ndim == 1:
@@ -551,6 +563,23 @@ class SDSRM:
         ``q . goal < 0``: the same rotation, the short way to the goal).
         """
         return self.manifold.canonical(self._goal, checked_points(self.manifold, x, name))
+
+    def _check_bounded(self, c: Array, what: str) -> None:
+        limit = MAX_STATE_SCALES * self.scale_
+        if c.ndim == 1:
+            if math.hypot(*c.tolist()) <= limit:
+                return
+            dist = np.array([math.hypot(*c.tolist())])
+        else:
+            dist = np.sqrt(np.einsum("...i,...i->...", c, c)).reshape(-1)
+            if np.all(dist <= limit):
+                return
+        j = int(np.argmax(~(dist <= limit)))
+        where = what if c.ndim == 1 else f"{what}[{', '.join(map(str, np.unravel_index(j, c.shape[:-1])))}]"
+        raise ValueError(
+            f"{where} is {dist[j]:.3g} from the goal in the chart, more than {MAX_STATE_SCALES:g} times the "
+            f"demonstrations' scale ({self.scale_:.3g}); the learned map is not defined numerically there"
+        )
 
     # ----------------------------------------------------------------- the diffeomorphism
     def psi(self, a: ArrayLike) -> Array:
@@ -695,7 +724,7 @@ class SDSRM:
             ``d b / dt`` in the coordinates of :meth:`to_chart`.
         """
         self._check_fitted()
-        c = self._to_chart_checked(self.checked_state(x, "x"), what="point")
+        c = self._to_chart_checked(self.checked_state(x, "x"), what="point", bounded="x")
         a, res, jac = self._inverse_std(c.reshape(-1, self.manifold.dim) / self.scale_, None, prior_weight=0.0)
         # J a + r in chart units, with r = -scale * res
         v = -self.gain_ * self.scale_ * ((jac @ a[:, :, None])[:, :, 0] - res)
@@ -709,7 +738,7 @@ class SDSRM:
         """
         self._check_fitted()
         dt = self._check_dt(dt)
-        c = self._to_chart_checked(self.checked_state(x, "x"), what="point")
+        c = self._to_chart_checked(self.checked_state(x, "x"), what="point", bounded="x")
         a, r = self.psi_inverse(c, prior_weight=0.0)
         decay = np.exp(-self.gain_ * dt)
         return self.from_chart(self.psi(decay * a) + decay * r)
@@ -1011,7 +1040,7 @@ class Reproduction:
         self.max_speed = None if max_speed is None else float(max_speed)
         self.batch_shape = x0.shape[: x0.ndim - len(m.point_shape)]
         self.reanchor_tol = 1e-9 * model.scale_ if reanchor_tol is None else real_number(reanchor_tol, "reanchor_tol", lower=0.0)
-        c0 = model._to_chart_checked(m.projection(x0), what="start").reshape(-1, m.dim)
+        c0 = model._to_chart_checked(m.projection(x0), what="start", bounded="x0").reshape(-1, m.dim)
         if mode == "closed_loop":
             a_std, res, jac = model._inverse_std(c0 / model.scale_, None)
             self.a, self.r = a_std * model.scale_, -res * model.scale_
@@ -1077,7 +1106,7 @@ class Reproduction:
 
     def _reanchor(self, measured: Array) -> None:
         model = self.model
-        c_meas = model._to_chart_checked(model.manifold.projection(measured), what="measured").reshape(-1, model.manifold.dim)
+        c_meas = model._to_chart_checked(model.manifold.projection(measured), what="measured point", bounded="measured").reshape(-1, model.manifold.dim)
         moved = np.linalg.norm(c_meas - self.c, axis=1) > self.reanchor_tol
         if not np.any(moved):
             return

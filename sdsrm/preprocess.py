@@ -141,7 +141,7 @@ def checked_points(manifold: Manifold, x: object, name: str) -> Array:
     off = ~(viol <= manifold.default_atol)
     if off.any():
         j = int(np.argmax(off))
-        raise ValueError(f"{where(j)} is not on {manifold!r} (deviation {viol[j]:.3g}, at most {manifold.default_atol:g})")
+        raise ValueError(f"{where(j)} is not on {manifold!r} ({manifold.describe_violation(flat[j])})")
     return arr
 
 
@@ -321,11 +321,7 @@ def _checked_points(
         off = viol > manifold.default_atol
         if np.any(off):
             j = int(np.argmax(off))
-            eig = np.linalg.eigvalsh(0.5 * (d[j] + d[j].T))
-            raise error(
-                f"{where(j)}{what} is not symmetric positive definite "
-                f"(asymmetry {np.abs(d[j] - d[j].T).max():.3g}, smallest eigenvalue {eig[0]:.3g})"
-            )
+            raise error(f"{where(j)}{what} is not symmetric positive definite ({manifold.describe_violation(d[j])})")
         return 0.5 * (d + np.swapaxes(d, 1, 2))
     return d
 

@@ -137,6 +137,10 @@ class Manifold(ABC):
         """
         return float(self.violation(x))
 
+    def describe_violation(self, x: ArrayLike) -> str:
+        """Why the point ``x`` (shape ``point_shape``) is not on the manifold, for a message."""
+        return f"deviation {float(self.violation(x)):.3g}, at most {self.default_atol:g}"
+
     def canonical(self, base: ArrayLike, x: ArrayLike) -> Array:
         """The representative of ``x`` nearest ``base``, where several arrays are one point.
 

@@ -92,6 +92,10 @@ class Product(Manifold):
     def projection(self, x: ArrayLike) -> Array:
         return self._join(self._map(Manifold.projection, x))
 
+    def describe_violation(self, x: ArrayLike) -> str:
+        off = [f"{f!r} part: {f.describe_violation(p)}" for f, p in zip(self.factors, self._split(x)) if not f.violation(p) <= f.default_atol]
+        return "; ".join(off) or super().describe_violation(x)
+
     def canonical(self, base: ArrayLike, x: ArrayLike) -> Array:
         return self._join(self._map(Manifold.canonical, base, x))
 

@@ -78,6 +78,11 @@ def mandel_inverse(v: ArrayLike, n: int | None = None) -> Array:
     return out
 
 
+#: Largest condition number of a point: beyond it, the maps' eigen-decompositions lose the
+#: smallest eigenvalue to round-off and give NaN or indefinite matrices.
+MAX_CONDITION = 1e12
+
+
 class SPD(Manifold):
     """SPD(n) with the affine-invariant metric; points ``(..., n, n)``, coordinates Mandel."""
 
@@ -134,11 +139,25 @@ class SPD(Manifold):
         safe = np.where(finite[..., None, None], x, 0.0)
         scale = np.maximum(np.max(np.abs(safe), axis=(-1, -2)), 1e-300)
         asym = np.max(np.abs(safe - np.swapaxes(safe, -1, -2)), axis=(-1, -2)) / scale
-        min_eig = np.linalg.eigvalsh(sym(safe))[..., 0]
+        eig = np.linalg.eigvalsh(sym(safe))
+        min_eig, max_eig = eig[..., 0], eig[..., -1]
         # A matrix that is not positive definite violates by its most negative eigenvalue (or 1
-        # for a zero eigenvalue), however small; symmetry is judged relative to its size.
-        not_pd = np.where(min_eig > 0.0, 0.0, 1.0 + np.abs(min_eig) / scale)
+        # for a zero eigenvalue), however small; symmetry is judged relative to its size. So
+        # does a numerically singular one: log and exp lose it (NaN) beyond MAX_CONDITION.
+        pd = (min_eig > 0.0) & (min_eig >= max_eig / MAX_CONDITION)
+        not_pd = np.where(pd, 0.0, 1.0 + np.abs(min_eig) / scale)
         return np.where(finite, np.maximum(asym, not_pd), np.inf)
+
+    def describe_violation(self, x: ArrayLike) -> str:
+        x = np.asarray(x, dtype=float)
+        if not np.all(np.isfinite(x)):
+            return "it contains NaN or inf"
+        eig = np.linalg.eigvalsh(sym(x))
+        asym = float(np.max(np.abs(x - x.T)))
+        return (
+            f"asymmetry {asym:.3g}, eigenvalues from {eig[0]:.3g} to {eig[-1]:.3g}; expected symmetric with "
+            f"eigenvalues > 0 and a condition number up to {MAX_CONDITION:.0e}"
+        )
 
     def projection(self, x: ArrayLike) -> Array:
         return sym(x)

@@ -122,6 +122,9 @@ class Sphere(Manifold):
             return abs(norm - 1.0) if math.isfinite(norm) else math.inf
         return float(self.violation(x))
 
+    def describe_violation(self, x: ArrayLike) -> str:
+        return f"norm {float(np.linalg.norm(x)):.9g}; expected 1 within {self.default_atol:g}"
+
     def projection(self, x: ArrayLike) -> Array:
         x = np.asarray(x, dtype=float)
         return x / np.linalg.norm(x, axis=-1, keepdims=True)
