@@ -25,6 +25,16 @@ exponentially, so ``b -> psi(0) = 0``: the goal, from any start, and the first s
 start itself. Closed loop means the state is re-read from a measurement
 (:meth:`Reproduction.step`): when the measured point differs from the predicted one (a push),
 ``(a, r)`` is re-anchored on it by a Newton solve warm-started at the current ``a``.
+
+Inputs are checked where they enter (:meth:`SDSRM.checked_state`, :func:`sdsrm.preprocess.validate_demos`):
+a bad argument raises ``ValueError`` naming it (``x0``, ``measured``, ``goal``, ``dt``, demo and
+sample), never a NaN. Unit quaternions: ``q`` and ``-q`` are one rotation; every state that enters
+(start, measured point, point of :meth:`SDSRM.velocity` / :meth:`SDSRM.step`, a new goal) is taken
+as its representative nearest the goal (:meth:`sdsrm.manifolds.Manifold.canonical`), so a
+reproduction turns the short way and a start at ``-goal`` is the goal; demonstrations are made
+sign-continuous and each is taken in the goal's hemisphere, so negated demonstrations train the
+same skill. Saved files (:meth:`SDSRM.save`) are written atomically and checked when loaded
+(:class:`sdsrm.fileio.ModelFileError`).
 """
 
 from __future__ import annotations
