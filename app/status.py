@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-from app.storage import write_bytes_atomic
+from sdsrm.fileio import atomic_write_bytes
 
 STATUS_FORMAT = 1
 
@@ -52,7 +52,7 @@ class StatusFile:
     def write_once(self) -> None:
         """Write the current snapshot now."""
         doc = {"format": STATUS_FORMAT, "pid": os.getpid(), "wall_time": time.time(), **self.snapshot()}
-        write_bytes_atomic(self.path, json.dumps(doc).encode("utf-8"), exclusive=False)
+        atomic_write_bytes(self.path, json.dumps(doc).encode("utf-8"))
 
     def start(self) -> None:
         """Write once, then keep writing in a daemon thread until :meth:`stop`."""

@@ -14,14 +14,17 @@ and a *bundle* (export, import, the embedded default set) holds several::
 - a new demo gets a fresh file name (``demo-0007.json``) created with :func:`os.link`, which
   fails rather than replace an existing file, so a recording is never overwritten;
 - every write goes to a temporary file first and is moved into place with :func:`os.replace`
-  (or linked), so a crash leaves either the old file or the new one, never half a file;
+  (or linked), so a crash leaves either the old file or the new one, never half a file
+  (:func:`sdsrm.fileio.atomic_write_bytes`);
 - a file that cannot be read is skipped with a message naming it; it is never deleted or
   rewritten;
 - deleting a demo moves its file to ``trash/`` instead of unlinking it;
 - what is written is read back before it is written: a demo that is stored loads again.
 
 Limits (a file from a browser is untrusted): a file has at most :data:`MAX_FILE_BYTES` bytes,
-a bundle at most :data:`MAX_DEMOS_PER_BUNDLE` demos, a demo at most :data:`MAX_SAMPLES` samples;
+a bundle at most :data:`MAX_DEMOS_PER_BUNDLE` demos, a demo at most :data:`MAX_SAMPLES` samples
+(and an ``.npz`` demo at most :data:`MAX_NPZ_ARRAY_BYTES` of arrays once decompressed, checked
+on its headers before anything is read);
 names follow :mod:`app.text` (new names that break its rules are refused, names in existing
 files are repaired in memory and reported).
 
@@ -31,16 +34,16 @@ Quaternions are ``(w, x, y, z)``.
 from __future__ import annotations
 
 import dataclasses
-import io
 import json
 import os
 import re
-import tempfile
 import threading
 from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
+
+from sdsrm.fileio import ModelFileError, atomic_write_bytes, read_npz
 
 from app.config import UNIT_QUATERNION_TOLERANCE
 from app.text import name_problem, repair_name
@@ -53,6 +56,8 @@ MIN_SAMPLES = 2
 MAX_SAMPLES = 60_000
 MAX_DEMOS_PER_BUNDLE = 200
 MAX_FILE_BYTES = 20 * 1024 * 1024
+#: Arrays of one ``.npz`` demo, decompressed: MAX_SAMPLES samples of t, p and q in float64, and room.
+MAX_NPZ_ARRAY_BYTES = 8 * 8 * MAX_SAMPLES + 4096
 
 _FILE_RE = re.compile(r"^demo-(\d+)\.json$")
 
@@ -265,18 +270,17 @@ def parse_demo_bytes(data: bytes, *, filename: str = "upload", repairs: list[str
                               f"{MAX_FILE_BYTES / 1e6:.0f} MB")
     if filename.lower().endswith(".npz") or data[:2] == b"PK":
         try:
-            with np.load(io.BytesIO(data), allow_pickle=False) as z:
-                missing = [k for k in ("t", "p", "q") if k not in z.files]
-                if missing:
-                    raise DemoFormatError(f"{filename}: .npz lacks array(s) {', '.join(missing)}")
-                raw_name = str(z["name"]) if "name" in z.files else Path(filename).stem
-                name = _checked_name(raw_name, filename, repairs)
-                t, p, q = validate_arrays(z["t"], z["p"], z["q"], where=filename)
-                return [Demo(name=name, t=t, p=p, q=q)]
-        except DemoFormatError as exc:
-            raise DemoFormatError(str(exc) if filename in str(exc) else f"{filename}: {exc}") from None
-        except Exception as exc:  # noqa: BLE001 - any reader error means "not a demo file"
-            raise DemoFormatError(f"{filename}: not a readable .npz demo file ({exc})") from None
+            z = read_npz(data, name=filename, max_total_bytes=MAX_NPZ_ARRAY_BYTES,
+                         max_array_bytes=MAX_NPZ_ARRAY_BYTES)
+        except ModelFileError as exc:
+            raise DemoFormatError(f"not a readable .npz demo file: {exc}") from None
+        missing = [k for k in ("t", "p", "q") if k not in z]
+        if missing:
+            raise DemoFormatError(f"{filename}: .npz lacks array(s) {', '.join(missing)}")
+        raw_name = str(z["name"]) if "name" in z else Path(filename).stem
+        name = _checked_name(raw_name, filename, repairs)
+        t, p, q = validate_arrays(z["t"], z["p"], z["q"], where=filename)
+        return [Demo(name=name, t=t, p=p, q=q)]
     try:
         payload = json.loads(data.decode("utf-8"))
     except UnicodeDecodeError:
@@ -303,33 +307,6 @@ def _demo_file_bytes(demo: Demo) -> bytes:
     data = json.dumps(demo_to_dict(demo), separators=(",", ":")).encode("utf-8")
     parse_demo_bytes(data, filename=f"{demo.name!r} as stored")
     return data
-
-
-def write_bytes_atomic(path: Path, data: bytes, *, exclusive: bool) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder.
-
-    With ``exclusive`` the final name is created with :func:`os.link`, which raises
-    :class:`FileExistsError` instead of replacing an existing file.
-    """
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        if exclusive:
-            try:
-                os.link(tmp, path)
-            except (AttributeError, NotImplementedError, PermissionError):
-                # Filesystems without hard links: check-then-replace (single writer per store).
-                if path.exists():
-                    raise FileExistsError(path) from None
-                os.replace(tmp, path)
-        else:
-            os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 class DemoStore:
@@ -411,7 +388,7 @@ class DemoStore:
             for _ in range(1000):
                 path = self.folder / f"demo-{index:04d}.json"
                 try:
-                    write_bytes_atomic(path, data, exclusive=True)
+                    atomic_write_bytes(path, data, exclusive=True)
                 except FileExistsError:
                     index += 1
                     continue
@@ -427,7 +404,7 @@ class DemoStore:
             path = self.folder / f"{demo.uid}.json"
             if not path.exists():
                 raise FileNotFoundError(f"{path} is gone; cannot update demo {demo.name!r}")
-            write_bytes_atomic(path, data, exclusive=False)
+            atomic_write_bytes(path, data)
 
     def delete(self, uid: str) -> Path:
         """Move a demo's file to ``trash/`` (nothing is unlinked); returns its new path."""

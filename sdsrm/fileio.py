@@ -21,6 +21,7 @@ import secrets
 import zipfile
 import zlib
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -119,18 +120,22 @@ def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
 
 
 def read_npz(
-    path: str | os.PathLike[str],
+    path: str | os.PathLike[str] | bytes,
     *,
     max_array_bytes: int = MAX_ARRAY_BYTES,
     max_total_bytes: int = MAX_TOTAL_BYTES,
+    name: str | None = None,
 ) -> dict[str, np.ndarray]:
     """All arrays of an ``.npz`` archive, read without pickle and within size limits.
 
     Parameters
     ----------
-    path : str or path-like
+    path : str, path-like or bytes
+        The file, or its content (an upload, say).
     max_array_bytes, max_total_bytes : int
         Limits on one array and on all of them, checked on the headers before reading.
+    name : str, optional
+        Names the source in messages (default: the path; ``"data"`` for bytes).
 
     Returns
     -------
@@ -145,8 +150,13 @@ def read_npz(
     OSError
         The file does not exist or cannot be opened.
     """
-    name = os.fspath(path)
-    with open(name, "rb") as fh:
+    if isinstance(path, (bytes, bytearray, memoryview)):
+        name = name or "data"
+        opened: Any = io.BytesIO(bytes(path))
+    else:
+        name = name or os.fspath(path)
+        opened = open(os.fspath(path), "rb")  # noqa: SIM115 - closed by the with below
+    with opened as fh:
         head = fh.read(6)
         if head.startswith(b"\x93NUMPY"):
             raise ModelFileError(f"{name}: a single .npy array, not an .npz archive of a saved model")

@@ -7,7 +7,9 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
-from harness import CHROMIUM, CHROMIUM_ARGS, AppProcess, sync_api
+from harness import AppProcess, sync_api
+
+from app.screenshot import CHROMIUM, CHROMIUM_ARGS
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from app.screenshot import CHROMIUM, CHROMIUM_ARGS, free_port
+from app.screenshot import free_port
 
 try:
     from playwright import sync_api
