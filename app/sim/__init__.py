@@ -52,7 +52,8 @@ Simulation (:mod:`app.sim.simulation`), no viser
     or an SPD (3, 3) matrix, may change every call (variable impedance); raises ValueError.
     ``sim.set_compliant_target(p, q, K_p=300.0, K_o=20.0)`` (alias ``sim.follow_handle``):
     hand-guiding mode for kinesthetic recording; call it on each gizmo drag update.
-    ``sim.apply_push(force (3,), duration_s)``: external force at the TCP via ``xfrc_applied``.
+    ``sim.apply_push(force (3,), duration_s, torque=None)``: external force at the TCP (and a
+    torque on the hand) via ``xfrc_applied``.
     ``sim.set_gripper(opening)``: finger servo target (m per finger, 0 .. 0.04).
     ``sim.qpos`` (7,), ``sim.qvel`` (7,), ``sim.tau`` (7,), ``sim.time``, ``sim.dt``, ``sim.pushing``,
     ``sim.model``, ``sim.data``, ``sim.controller``.

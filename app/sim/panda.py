@@ -8,7 +8,8 @@ names and forward kinematics agree (to ~1e-15 m). Nothing is downloaded at run t
 * :func:`build_mujoco_model` rewrites the same URDF in memory (collision ``.stl`` meshes, no
   visuals), then adds torque actuators, joint damping and armature, the finger mimic as an
   equality, a TCP site, a floor and, for ``scene="stack"``, the table, rack and bottle of the
-  paper's stacking task.
+  paper's stacking task, for ``scene="drill"`` the table, the container and the held plate of its
+  drilling task.
 * :func:`scene_objects` gives that scene geometry as plain data so the browser can draw the same
   boxes and cylinders.
 
@@ -31,6 +32,15 @@ from numpy.typing import NDArray
 
 __all__ = [
     "ARM_JOINT_NAMES",
+    "CONTAINER_CENTER",
+    "DRILL_DIRECTION",
+    "DRILL_GOAL_JOINTS",
+    "DRILL_GOAL_P",
+    "DRILL_GOAL_Q",
+    "DRILL_POINT_OFFSET",
+    "DRILL_START_JOINTS",
+    "DRILL_START_P",
+    "DRILL_START_Q",
     "FINGER_JOINT_NAMES",
     "FINGER_OPENING",
     "HAND_BODY",
@@ -47,6 +57,7 @@ __all__ = [
     "TORQUE_LIMITS",
     "SceneObject",
     "build_mujoco_model",
+    "drill_axis",
     "load_visual_urdf",
     "panda_urdf_path",
     "scene_objects",
@@ -56,7 +67,8 @@ if TYPE_CHECKING:
     import yourdfpy
 
 Array = NDArray[np.float64]
-Scene = Literal["stack", "empty"]
+Scene = Literal["stack", "drill", "empty"]
+SCENES: tuple[str, ...] = ("stack", "drill", "empty")
 
 ARM_JOINT_NAMES: tuple[str, ...] = tuple(f"panda_joint{i}" for i in range(1, 8))
 """The seven arm joints, in kinematic order (also the order of ``qpos[:7]`` and ``ctrl[:7]``)."""
@@ -109,6 +121,42 @@ STACK_START_P.setflags(write=False)
 STACK_START_JOINTS: Array = np.array([-0.2990, 0.1556, -0.2612, -2.3516, 1.2040, 1.2405, -1.6528])
 """Arm configuration (rad), shape (7,), with the TCP at :data:`STACK_START_P`, goal orientation."""
 STACK_START_JOINTS.setflags(write=False)
+
+# The drilling task: a wooden plate is taken from a container on the table and held up for a
+# co-worker who drills it horizontally. At the drilling pose the hand points down and its finger
+# axis (the plate normal) is the base x axis; the co-worker stands in front of the robot.
+DRILL_GOAL_P: Array = np.array([0.55, 0.05, 0.40])
+"""TCP position (m) of the drilling pose, shape (3,)."""
+DRILL_GOAL_P.setflags(write=False)
+DRILL_GOAL_Q: Array = np.array([0.0, np.sqrt(0.5), np.sqrt(0.5), 0.0])
+"""TCP orientation ``(w, x, y, z)`` of the drilling pose, shape (4,): hand z down, hand y along +x."""
+DRILL_GOAL_Q.setflags(write=False)
+DRILL_DIRECTION: Array = np.array([-1.0, 0.0, 0.0])
+"""Direction (base frame) in which the drill advances at the drilling pose: along the plate normal."""
+DRILL_DIRECTION.setflags(write=False)
+CONTAINER_CENTER: Array = np.array([0.40, -0.38, 0.0])
+"""Centre of the container's floor on the table (m), shape (3,)."""
+CONTAINER_CENTER.setflags(write=False)
+PLATE_HALF_SIZE = (0.08, 0.006, 0.06)
+"""Half extents (m) of the wooden plate in the TCP frame: width (hand x), thickness, height."""
+_PLATE_GRIP_DEPTH = 0.015  # the fingers hold the plate this far below its top edge
+DRILL_POINT_OFFSET: Array = np.array([0.0, 0.0, PLATE_HALF_SIZE[2] - _PLATE_GRIP_DEPTH])
+"""The hole (the plate's centre) in the TCP frame (m), shape (3,): below the fingers."""
+DRILL_POINT_OFFSET.setflags(write=False)
+_CONTAINER_FLOOR = 0.01  # thickness of the container's bottom (m)
+DRILL_START_P: Array = CONTAINER_CENTER + np.array([0.0, 0.0, _CONTAINER_FLOOR + 2 * PLATE_HALF_SIZE[2] - _PLATE_GRIP_DEPTH])
+"""TCP position (m) grasping the plate standing in the middle of the container, shape (3,)."""
+DRILL_START_P.setflags(write=False)
+DRILL_START_Q: Array = np.array([0.0, 1.0, 0.0, 0.0])
+"""TCP orientation at the grasp, shape (4,): hand down, plate normal along the base y axis."""
+DRILL_START_Q.setflags(write=False)
+# Damped least-squares IK on this model, rounded (as the stacking configurations).
+DRILL_START_JOINTS: Array = np.array([-0.5962, 0.3515, -0.1591, -2.2165, 0.0997, 2.5616, -0.0438])
+"""Arm configuration (rad), shape (7,), with the TCP at :data:`DRILL_START_P`, :data:`DRILL_START_Q`."""
+DRILL_START_JOINTS.setflags(write=False)
+DRILL_GOAL_JOINTS: Array = np.array([0.0813, -0.0280, 0.0092, -1.9144, 0.0003, 1.8864, -0.6949])
+"""Arm configuration (rad), shape (7,), with the TCP at the drilling pose."""
+DRILL_GOAL_JOINTS.setflags(write=False)
 
 BOTTLE_RADIUS = 0.033
 BOTTLE_HALF_HEIGHT = 0.10
@@ -265,51 +313,51 @@ def scene_objects(
 
     Parameters
     ----------
-    scene : {"stack", "empty"}
-        ``"empty"``: the floor only (at z = 0, under the robot). ``"stack"``: the robot stands on
-        a table (its top at z = 0, the floor at z = -0.75 m); a rack on the table holds the
-        bottle, which stands upright in the hand when the TCP is at ``goal_p, goal_q``.
+    scene : {"stack", "drill", "empty"}
+        ``"empty"``: the floor only (at z = 0, under the robot). ``"stack"`` and ``"drill"``: the
+        robot stands on a table (its top at z = 0, the floor at z = -0.75 m). ``"stack"``: a rack
+        on the table holds the bottle, which stands upright in the hand when the TCP is at
+        ``goal_p, goal_q``. ``"drill"``: a container on the table (at
+        :data:`CONTAINER_CENTER`) in which the wooden plate stands at the start, the plate held
+        by its top edge between the fingers, and the drill bit on the drill axis in front of
+        the plate's centre when the TCP is at the drilling pose ``goal_p, goal_q``.
     goal_p : array, shape (3,), optional
-        TCP position (m) of placing the bottle in the rack; default :data:`STACK_GOAL_P`.
+        TCP position (m) of placing the bottle in the rack (default :data:`STACK_GOAL_P`) or of
+        the drilling pose (default :data:`DRILL_GOAL_P`).
     goal_q : array, shape (4,), optional
-        TCP orientation ``(w, x, y, z)`` at placement; default :data:`STACK_GOAL_Q`. Only its
-        approach direction (hand z axis) projected onto the table turns the rack.
+        TCP orientation ``(w, x, y, z)`` there; default :data:`STACK_GOAL_Q` or
+        :data:`DRILL_GOAL_Q`. For the rack, only its approach direction (hand z axis) projected
+        onto the table turns the rack.
 
     Returns
     -------
     list of SceneObject
-        The floor first; for ``"stack"`` also the table (top and legs), the rack (base, back
-        wall, two side posts) and the bottle (parent ``"panda_hand_tcp"``).
+        The floor first; for ``"stack"`` and ``"drill"`` also the table (top and legs); then
+        for ``"stack"`` the rack (base, back wall, two side posts) and the bottle, for
+        ``"drill"`` the container (bottom and four walls), the plate and the drill bit. The
+        bottle and the plate have the parent ``"panda_hand_tcp"``.
     """
-    if scene not in ("stack", "empty"):
-        raise ValueError(f"unknown scene {scene!r}; available: 'stack', 'empty'")
+    if scene not in SCENES:
+        raise ValueError(f"unknown scene {scene!r}; available: {', '.join(map(repr, SCENES))}")
     identity = np.array([1.0, 0.0, 0.0, 0.0])
     floor_rgba = (0.85, 0.85, 0.85, 1.0)
     if scene == "empty":
         return [SceneObject("floor", "plane", (2.0, 2.0), np.zeros(3), identity, floor_rgba, collides=True)]
+    objects = _table_objects()
+    if scene == "drill":
+        gp = DRILL_GOAL_P if goal_p is None else _check_vector(goal_p, 3, "goal_p")
+        gq = DRILL_GOAL_Q if goal_q is None else _check_quat(goal_q, "goal_q")
+        return objects + _drill_objects(gp, gq)
+    return objects + _stack_objects(
+        STACK_GOAL_P if goal_p is None else _check_vector(goal_p, 3, "goal_p"),
+        STACK_GOAL_Q if goal_q is None else _check_quat(goal_q, "goal_q"),
+    )
 
-    gp = STACK_GOAL_P if goal_p is None else _check_vector(goal_p, 3, "goal_p")
-    gq = STACK_GOAL_Q if goal_q is None else _check_quat(goal_q, "goal_q")
-    w, x, y, z = gq
-    # Hand z axis (the approach direction) in the base frame: third column of R(q).
-    approach = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 0.0])
-    if np.linalg.norm(approach) < 1e-6:  # pointing straight down/up: keep the default heading
-        approach = np.array([0.0, 1.0, 0.0])
-    approach /= np.linalg.norm(approach)
-    yaw = np.arctan2(approach[1], approach[0]) - np.pi / 2  # rack local +y = approach direction
-    rack_q = _axis_angle_quat(np.array([0.0, 0.0, 1.0]), yaw)
-    c, s = np.cos(yaw), np.sin(yaw)
-    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
-    bottle_bottom = gp[2] - BOTTLE_HALF_HEIGHT
-    base_h = float(max(bottle_bottom, 0.01)) / 2  # the rack's shelf carries the bottle at the goal
-    wall_h = 0.14
-    wood = (0.62, 0.45, 0.30, 1.0)
-
-    def rack_part(name: str, local: tuple[float, float, float], half: tuple[float, float, float]) -> SceneObject:
-        pos = np.array([gp[0], gp[1], 0.0]) + rot @ np.asarray(local)
-        return SceneObject(name, "box", half, pos, rack_q, wood)
-
+def _table_objects() -> list[SceneObject]:
+    """The floor, the table top (z = 0 at its top) and the four legs."""
+    identity = np.array([1.0, 0.0, 0.0, 0.0])
+    floor_rgba = (0.85, 0.85, 0.85, 1.0)
     objects = [
         SceneObject("floor", "plane", (2.0, 2.0), np.array([0.0, 0.0, -TABLE_HEIGHT]), identity, floor_rgba, collides=True),
         SceneObject(
@@ -340,8 +388,33 @@ def scene_objects(
                 (0.35, 0.35, 0.38, 1.0),
             )
         )
+    return objects
+
+
+def _stack_objects(gp: Array, gq: Array) -> list[SceneObject]:
+    """The rack for placing at ``gp, gq`` and the held bottle."""
+    w, x, y, z = gq
+    # Hand z axis (the approach direction) in the base frame: third column of R(q).
+    approach = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 0.0])
+    if np.linalg.norm(approach) < 1e-6:  # pointing straight down/up: keep the default heading
+        approach = np.array([0.0, 1.0, 0.0])
+    approach /= np.linalg.norm(approach)
+    yaw = np.arctan2(approach[1], approach[0]) - np.pi / 2  # rack local +y = approach direction
+    rack_q = _axis_angle_quat(np.array([0.0, 0.0, 1.0]), yaw)
+    c, s = np.cos(yaw), np.sin(yaw)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    bottle_bottom = gp[2] - BOTTLE_HALF_HEIGHT
+    base_h = float(max(bottle_bottom, 0.01)) / 2  # the rack's shelf carries the bottle at the goal
+    wall_h = 0.14
+    wood = (0.62, 0.45, 0.30, 1.0)
+
+    def rack_part(name: str, local: tuple[float, float, float], half: tuple[float, float, float]) -> SceneObject:
+        pos = np.array([gp[0], gp[1], 0.0]) + rot @ np.asarray(local)
+        return SceneObject(name, "box", half, pos, rack_q, wood)
+
     gap = BOTTLE_RADIUS + 0.012  # clearance between the bottle and the rack
-    objects += [
+    return [
         rack_part("rack_base", (0.0, 0.0, base_h), (0.08, 0.07, base_h)),
         rack_part("rack_back", (0.0, gap + 0.006, 2 * base_h + wall_h / 2), (0.08, 0.006, wall_h / 2)),
         rack_part("rack_post_left", (-0.074, 0.0, 2 * base_h + wall_h / 2), (0.006, 0.05, wall_h / 2)),
@@ -356,6 +429,67 @@ def scene_objects(
             (0.20, 0.55, 0.30, 0.9),
             parent=TCP_SITE,
         ),
+    ]
+
+
+def drill_axis(goal_p: Array, goal_q: Array) -> tuple[Array, Array]:
+    """The hole and the drilling direction when the TCP is at ``goal_p, goal_q``.
+
+    Parameters
+    ----------
+    goal_p : array, shape (3,)
+        TCP position (m).
+    goal_q : array, shape (4,)
+        TCP orientation ``(w, x, y, z)``.
+
+    Returns
+    -------
+    point : array, shape (3,)
+        The hole, the plate's centre (:data:`DRILL_POINT_OFFSET` in the TCP frame), base frame.
+    direction : array, shape (3,)
+        Unit vector in which the drill advances: against the plate normal (the hand y axis), so
+        that the co-worker drills from the side the normal faces. :data:`DRILL_DIRECTION` at
+        :data:`DRILL_GOAL_Q`.
+    """
+    from sdsrm.manifolds import quat_to_matrix
+
+    rot = quat_to_matrix(_check_quat(goal_q, "goal_q"))
+    return _check_vector(goal_p, 3, "goal_p") + rot @ DRILL_POINT_OFFSET, -rot[:, 1]
+
+
+def _drill_objects(gp: Array, gq: Array) -> list[SceneObject]:
+    """The container, the held plate and the drill in front of the plate at the drilling pose."""
+    from sdsrm.manifolds import quat_from_matrix
+
+    identity = np.array([1.0, 0.0, 0.0, 0.0])
+    blue = (0.20, 0.35, 0.75, 1.0)
+    inner = (0.15, 0.035)  # half inner length (along x) and width of the container
+    wall, wall_h = 0.006, 0.08
+    c = CONTAINER_CENTER
+
+    def part(name: str, offset: tuple[float, float, float], half: tuple[float, float, float]) -> SceneObject:
+        return SceneObject(name, "box", half, c + np.asarray(offset), identity, blue)
+
+    objects = [
+        part("container_bottom", (0.0, 0.0, _CONTAINER_FLOOR / 2), (inner[0] + wall, inner[1] + wall, _CONTAINER_FLOOR / 2)),
+        part("container_wall_front", (0.0, inner[1] + wall / 2, wall_h / 2), (inner[0] + wall, wall / 2, wall_h / 2)),
+        part("container_wall_back", (0.0, -inner[1] - wall / 2, wall_h / 2), (inner[0] + wall, wall / 2, wall_h / 2)),
+        part("container_wall_left", (-inner[0] - wall / 2, 0.0, wall_h / 2), (wall / 2, inner[1], wall_h / 2)),
+        part("container_wall_right", (inner[0] + wall / 2, 0.0, wall_h / 2), (wall / 2, inner[1], wall_h / 2)),
+        SceneObject("plate", "box", PLATE_HALF_SIZE, DRILL_POINT_OFFSET.copy(), identity, (0.80, 0.62, 0.40, 1.0), parent=TCP_SITE),
+    ]
+    hole, direction = drill_axis(gp, gq)
+    # A frame whose z axis is the drill axis (cylinders and the drill body are drawn along local z).
+    helper = np.array([0.0, 0.0, 1.0]) if abs(direction[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    x_axis = np.cross(helper, direction)
+    x_axis /= np.linalg.norm(x_axis)
+    axis_q = quat_from_matrix(np.column_stack([x_axis, np.cross(direction, x_axis), direction]))
+    bit_half, body_half = 0.04, 0.07
+    face = hole - PLATE_HALF_SIZE[1] * direction  # the face the drill touches
+    grey, dark = (0.55, 0.55, 0.58, 1.0), (0.15, 0.15, 0.17, 1.0)
+    objects += [
+        SceneObject("drill_bit", "cylinder", (0.004, bit_half), face - bit_half * direction, axis_q, grey),
+        SceneObject("drill_body", "box", (0.03, 0.03, body_half), face - (2 * bit_half + body_half) * direction, axis_q, dark),
     ]
     return objects
 
@@ -422,7 +556,7 @@ def build_mujoco_model(scene: Scene = "stack") -> mujoco.MjModel:
 
     Parameters
     ----------
-    scene : {"stack", "empty"}
+    scene : {"stack", "drill", "empty"}
         See :func:`scene_objects`.
 
     Returns
@@ -434,8 +568,8 @@ def build_mujoco_model(scene: Scene = "stack") -> mujoco.MjModel:
         :data:`TCP_SITE`; implicitfast integrator; ``timestep = 1 ms``. The robot does not
         collide with itself, only with the floor and the table.
     """
-    if scene not in ("stack", "empty"):
-        raise ValueError(f"unknown scene {scene!r}; available: 'stack', 'empty'")
+    if scene not in SCENES:
+        raise ValueError(f"unknown scene {scene!r}; available: {', '.join(map(repr, SCENES))}")
     spec = mujoco.MjSpec.from_string(_mujoco_urdf_string())
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST

@@ -45,7 +45,7 @@ class PandaSim:
 
     Parameters
     ----------
-    scene : {"stack", "empty"}
+    scene : {"stack", "drill", "empty"}
         See :func:`app.sim.panda.scene_objects`.
     **controller_options
         Passed to :class:`app.sim.controller.CartesianImpedanceController`
@@ -79,6 +79,7 @@ class PandaSim:
         self._finger_qpos = [int(m.jnt_qposadr[m.joint(n).id]) for n in FINGER_JOINT_NAMES]
         self._finger_act = m.actuator("panda_finger").id
         self._push_force = np.zeros(3)
+        self._push_torque = np.zeros(3)
         self._push_until = -1.0
         self._jacp = np.zeros((3, m.nv))
         self._jacr = np.zeros((3, m.nv))
@@ -114,6 +115,7 @@ class PandaSim:
             self.data.ctrl[self._finger_act] = float(np.clip(gripper, 0.0, 0.04))
             self._push_until = -1.0
             self._push_force[:] = 0.0
+            self._push_torque[:] = 0.0
             mujoco.mj_forward(self.model, self.data)
             self._stale = False
             self._last_q[:] = (1.0, 0.0, 0.0, 0.0)
@@ -279,17 +281,28 @@ class PandaSim:
         with self.lock:
             self.data.ctrl[self._finger_act] = float(np.clip(opening, 0.0, 0.04))
 
-    def apply_push(self, force: ArrayLike, duration_s: float) -> None:
+    def apply_push(self, force: ArrayLike, duration_s: float, torque: ArrayLike | None = None) -> None:
         """Push the hand: a force (N, base frame) at the TCP for ``duration_s`` seconds.
 
         Applied through ``xfrc_applied`` of the hand body, with the moment that moves its point
         of application from the body's centre of mass to the TCP. A new push replaces the old.
+
+        Parameters
+        ----------
+        force : array, shape (3,)
+            Force (N, base frame) at the TCP.
+        duration_s : float
+            How long it acts (s).
+        torque : array, shape (3,), optional
+            A torque (Nm, base frame) on the hand as well; default none.
         """
         f = _check_vec(force, 3, "force")
+        m = np.zeros(3) if torque is None else _check_vec(torque, 3, "torque")
         if not np.isfinite(duration_s) or duration_s < 0.0:
             raise ValueError(f"duration_s must be >= 0, got {duration_s}")
         with self.lock:
             self._push_force[:] = f
+            self._push_torque[:] = m
             self._push_until = self.data.time + float(duration_s)
 
     @property
@@ -316,7 +329,7 @@ class PandaSim:
                 if d.time < self._push_until - 1e-12:
                     r = d.site_xpos[self._site] - d.xipos[self._hand]
                     xfrc[:3] = self._push_force
-                    xfrc[3:] = np.cross(r, self._push_force)
+                    xfrc[3:] = np.cross(r, self._push_force) + self._push_torque
                 elif self._push_until >= 0.0:
                     xfrc[:] = 0.0
                     self._push_until = -1.0

@@ -139,7 +139,7 @@ def test_mujoco_geoms_are_the_scene_objects(model: mujoco.MjModel) -> None:
 
 
 def test_bad_scene_names() -> None:
-    with pytest.raises(ValueError, match="available: 'stack', 'empty'"):
+    with pytest.raises(ValueError, match="available: 'stack', 'drill', 'empty'"):
         build_mujoco_model("kitchen")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="goal_q must be a unit quaternion"):
         scene_objects("stack", goal_q=np.array([1.0, 1.0, 0.0, 0.0]))
