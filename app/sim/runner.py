@@ -136,7 +136,8 @@ def execute(
     ----------
     sim : PandaSim
     skill : PoseSkill
-        Fitted; its goals are set to the run's goal.
+        Fitted; its goals are set to the run's goal (the orientation with the sign nearer its
+        current goal).
     spec : RunSpec
     start_joints : array, shape (7,)
         Arm configuration at the start (also the null-space posture).
@@ -165,9 +166,15 @@ def execute(
     dt_skill = every * sim.dt
 
     skill.goal_position = spec.goal_p
-    skill.goal_orientation = spec.goal_q
+    # q and -q are the same orientation, but not the same goal for the orientation system: the
+    # sign far from the learned goal puts the demonstrated motion at the antipode of its chart,
+    # and the skill would turn the long way round.
+    learned_q = skill.goal_orientation
+    skill.goal_orientation = spec.goal_q if float(np.dot(spec.goal_q, learned_q)) >= 0.0 else -np.asarray(spec.goal_q)
     sim.reset(start_joints)
     p0, q0 = sim.ee_pose()
+    if float(np.dot(q0, skill.goal_orientation)) < 0.0:
+        q0 = -q0  # the start the short way from the goal, for the same reason
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     rep = skill.start(p0, q0)
     d = rep.current
