@@ -5,6 +5,10 @@
 ``sdsrm-sim stack [--plots DIR] [--json FILE] [--duration S] [--skill-rate HZ] [--seed N] [--runs ...]``
     the bottle-stacking experiment (see :mod:`app.sim.experiment`): a table of the per-run figures
     with the targets and PASS/FAIL; exit status 1 if a target is missed.
+``sdsrm-sim drill [--plots DIR] [--json FILE] [--force N] [--torque NM] [--load-start S] [--load-duration S] ...``
+    the drilling experiment (see :mod:`app.sim.drilling`): the deviations and reactions under
+    the drill's load beside the paper's, the stiffness along the motion, the return to the goal;
+    exit status 1 if a check fails.
 ``sdsrm-sim far-starts [--offset M] [--angle RAD] [--starts N] [--seed N]``
     peak speeds of the desired paths from starts beside the demonstrations, with and without
     the skill's speed limit (see :mod:`app.sim.far_starts`).
@@ -77,6 +81,51 @@ def _stack(argv: Sequence[str]) -> int:
     return 0 if all(all(v.values()) for v in results.passed().values()) else 1
 
 
+def _drill(argv: Sequence[str]) -> int:
+    from .drilling import DRILL_FORCE_N, DRILL_TORQUE_NM, drilling_to_json, format_drilling, run_drilling, save_drilling_plots
+
+    parser = argparse.ArgumentParser(prog="sdsrm-sim drill", description="The drilling experiment in simulation.")
+    parser.add_argument("--plots", type=Path, metavar="DIR", help="write PNG plots to DIR")
+    parser.add_argument("--json", type=Path, metavar="FILE", help="write the figures and settings to FILE")
+    parser.add_argument("--force", type=float, default=DRILL_FORCE_N, metavar="N", help=f"drill push along the drilling direction (default {DRILL_FORCE_N:g} N)")
+    parser.add_argument("--torque", type=float, default=DRILL_TORQUE_NM, metavar="NM", help=f"drill torque about it (default {DRILL_TORQUE_NM:g} Nm)")
+    parser.add_argument("--load-start", type=float, default=7.0, metavar="S", help="when the drill starts (default 7 s)")
+    parser.add_argument("--load-duration", type=float, default=4.0, metavar="S", help="how long it loads the plate (default 4 s)")
+    parser.add_argument("--after", type=float, default=3.0, metavar="S", help="simulated time after the release (default 3 s)")
+    parser.add_argument("--demos", type=int, default=3, metavar="N", help="number of demonstrations (default 3)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the demonstrations and the GMMs (default 0)")
+    parser.add_argument("--skill-rate", type=float, default=50.0, metavar="HZ", help="skill update rate, a divisor of 1000 (default 50)")
+    parser.add_argument(
+        "--closed-loop-load", action="store_true", help="step the skill with the measured pose during the load too (it gives way)"
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    args = parser.parse_args(list(argv))
+    try:
+        results = run_drilling(
+            n_demos=args.demos,
+            seed=args.seed,
+            force_n=args.force,
+            torque_nm=args.torque,
+            load_start_s=args.load_start,
+            load_duration_s=args.load_duration,
+            after_load_s=args.after,
+            hold_plan=not args.closed_loop_load,
+            skill_rate_hz=args.skill_rate,
+            progress=not args.quiet,
+        )
+    except ValueError as exc:
+        parser.error(str(exc))
+    print(format_drilling(results))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(drilling_to_json(results), indent=2))
+        print(f"figures written to {args.json}")
+    if args.plots:
+        for path in save_drilling_plots(results, args.plots):
+            print(f"plot written to {path}")
+    return 0 if all(results.passed().values()) else 1
+
+
 def _far_starts(argv: Sequence[str]) -> int:
     from .far_starts import format_far_starts, measure_far_starts
 
@@ -96,12 +145,14 @@ def _far_starts(argv: Sequence[str]) -> int:
 def main(argv: Sequence[str] | None = None) -> None:
     """Entry point of ``sdsrm-sim``."""
     parser = argparse.ArgumentParser(prog="sdsrm-sim", description="Headless checks of the simulated Panda.")
-    parser.add_argument("command", choices=["info", "bench", "stack", "far-starts"])
+    parser.add_argument("command", choices=["info", "bench", "stack", "drill", "far-starts"])
     args, rest = parser.parse_known_args(argv)
     if args.command == "info":
         _info()
     elif args.command == "stack":
         sys.exit(_stack(rest))
+    elif args.command == "drill":
+        sys.exit(_drill(rest))
     elif args.command == "far-starts":
         sys.exit(_far_starts(rest))
     else:
