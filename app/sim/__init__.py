@@ -11,7 +11,7 @@ Model (:mod:`app.sim.panda`)
 ``load_visual_urdf() -> yourdfpy.URDF``
     With ``.dae`` visual meshes, for ``viser.extras.ViserUrdf(server, load_visual_urdf(), ...)``
     (cached; ~1 s the first time).
-``build_mujoco_model(scene="stack") -> mujoco.MjModel``
+``build_mujoco_model(scene="stack") -> mujoco.MjModel`` (scenes ``"stack"``, ``"drill"``, ``"empty"``)
     Same URDF with collision meshes; 7 torque motors (±87 Nm joints 1-4, ±12 Nm 5-7), a finger
     position servo, finger mimic equality, site ``panda_hand_tcp``, implicitfast, dt = 1 ms.
     ``nq = nv = 9``: arm joints first, then the two fingers.
@@ -27,6 +27,12 @@ configurations for the stacking task ``STACK_START_JOINTS`` (7,) (TCP at ``STACK
 goal orientation) and ``STACK_GOAL_JOINTS`` (7,) (TCP at the goal). From ``HOME_Q`` the short
 way to the goal orientation runs joint 2 into its limit: start stacking demos from
 ``STACK_START_JOINTS``.
+Scene ``"drill"`` (the paper's drilling task): the table, a container (``CONTAINER_CENTER``) the
+plate starts in, the plate held by its top edge (parent ``panda_hand_tcp``) and the drill at the
+drilling pose ``DRILL_GOAL_P`` (3,), ``DRILL_GOAL_Q`` (4,) (hand down, plate normal along x);
+``drill_axis(goal_p, goal_q) -> (hole (3,), direction (3,))`` (``DRILL_DIRECTION`` = -x at the
+default pose); ``DRILL_START_P``, ``DRILL_START_Q``, ``DRILL_START_JOINTS`` (7,) (the grasp in the
+container), ``DRILL_GOAL_JOINTS`` (7,).
 
 Controller (:mod:`app.sim.controller`)
 --------------------------------------
@@ -61,6 +67,15 @@ Simulation (:mod:`app.sim.simulation`), no viser
     ``ViserUrdf.update_cfg(sim.joint_positions())`` (array, (8,)) or pass the dict.
     ``sim.lock``: an RLock held by every method (GUI callbacks run in other threads).
 
+Experiments (``sdsrm-sim``)
+---------------------------
+:mod:`app.sim.kinesthetic` records demonstrations the way a person would give them (a designed
+reference executed by the simulated robot: ``record_demos(sim, ..., start=, design=)``,
+``human_reference``, ``min_jerk``); :mod:`app.sim.runner` is the one skill runner
+(``execute(sim, skill, RunSpec(...), start_joints, duration_s) -> RunResult``, loads included);
+:mod:`app.sim.experiment` (``sdsrm-sim stack``), :mod:`app.sim.drilling` (``sdsrm-sim drill``) and
+:mod:`app.sim.far_starts` (``sdsrm-sim far-starts``) are the paper's experiments and one of ours.
+
 Benchmark: ``python -m app.sim.bench`` (or ``sdsrm-sim bench``) prints the median real-time
 factor per wall-clock and per CPU second; ``sdsrm-sim info`` prints a model summary.
 
@@ -76,6 +91,14 @@ Example
 from .controller import CartesianImpedanceController, check_stiffness, orientation_error
 from .panda import (
     ARM_JOINT_NAMES,
+    CONTAINER_CENTER,
+    DRILL_DIRECTION,
+    DRILL_GOAL_JOINTS,
+    DRILL_GOAL_P,
+    DRILL_GOAL_Q,
+    DRILL_START_JOINTS,
+    DRILL_START_P,
+    DRILL_START_Q,
     FINGER_JOINT_NAMES,
     HOME_Q,
     STACK_GOAL_JOINTS,
@@ -88,6 +111,7 @@ from .panda import (
     TORQUE_LIMITS,
     SceneObject,
     build_mujoco_model,
+    drill_axis,
     load_visual_urdf,
     panda_urdf_path,
     scene_objects,
@@ -98,8 +122,16 @@ __all__ = [
     "ARM_JOINT_NAMES",
     "COMPLIANT_K_O",
     "COMPLIANT_K_P",
+    "CONTAINER_CENTER",
     "DEFAULT_K_O",
     "DEFAULT_K_P",
+    "DRILL_DIRECTION",
+    "DRILL_GOAL_JOINTS",
+    "DRILL_GOAL_P",
+    "DRILL_GOAL_Q",
+    "DRILL_START_JOINTS",
+    "DRILL_START_P",
+    "DRILL_START_Q",
     "FINGER_JOINT_NAMES",
     "HOME_Q",
     "STACK_GOAL_JOINTS",
@@ -115,6 +147,7 @@ __all__ = [
     "SceneObject",
     "build_mujoco_model",
     "check_stiffness",
+    "drill_axis",
     "load_visual_urdf",
     "orientation_error",
     "panda_urdf_path",

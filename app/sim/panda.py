@@ -47,6 +47,8 @@ __all__ = [
     "HOME_Q",
     "JOINT_ARMATURE",
     "JOINT_DAMPING",
+    "PLATE_HALF_SIZE",
+    "SCENES",
     "STACK_GOAL_JOINTS",
     "STACK_GOAL_P",
     "STACK_GOAL_Q",
