@@ -28,8 +28,12 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from app.quat import quat_conjugate, quat_distance, quat_exp, quat_log, quat_multiply, quat_slerp
+from sdsrm.manifolds import UnitQuaternion
 from sdsrm.skill import DesiredPose
+
+from app.quat import quat_conjugate, quat_distance, quat_exp, quat_log, quat_multiply, quat_slerp
+
+_ROTATIONS = UnitQuaternion()
 
 
 class SimLike(Protocol):
@@ -252,8 +256,7 @@ class Playback:
 
     def _approach_q_target(self) -> np.ndarray:
         q0 = self._approach_from[1]
-        q1 = np.asarray(self.start_q, float)
-        return q1 if np.dot(q0, q1) >= 0 else -q1
+        return _ROTATIONS.canonical(q0, np.asarray(self.start_q, float))
 
     def _check_done(self, t: float, p: np.ndarray, q: np.ndarray) -> None:
         """Track convergence; the skill stays in control (the goal may still move)."""

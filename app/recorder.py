@@ -13,7 +13,11 @@ import threading
 
 import numpy as np
 
+from sdsrm.manifolds import UnitQuaternion
+
 from app.storage import Demo
+
+_ROTATIONS = UnitQuaternion()
 
 
 class RecordingTooShort(ValueError):
@@ -95,8 +99,8 @@ class Recorder:
             if not self._recording or t_sim + 5e-4 < self._next:
                 return False
             q = np.asarray(q, dtype=float)
-            if self._q and float(np.dot(self._q[-1], q)) < 0:
-                q = -q  # keep the quaternions sign-continuous
+            if self._q:
+                q = _ROTATIONS.canonical(self._q[-1], q)  # sign-continuous: the same rotation
             self._t.append(float(t_sim))
             self._p.append(np.array(p, dtype=float))
             self._q.append(q.copy())

@@ -15,6 +15,9 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from sdsrm.manifolds import Euclidean, UnitQuaternion
+from sdsrm.preprocess import interpolate, make_quaternions_continuous
+
 from app.storage import Demo
 
 SkillFactory = Callable[..., Any]
@@ -44,18 +47,10 @@ def skill_available() -> bool:
     return True
 
 
-def _continuous(q: np.ndarray) -> np.ndarray:
-    q = q.copy()
-    for i in range(1, len(q)):
-        if np.dot(q[i - 1], q[i]) < 0:
-            q[i] = -q[i]
-    return q
-
-
 def prepare_demos(
     demos: Sequence[Demo], *, max_samples: int = MAX_TRAIN_SAMPLES
 ) -> tuple[list[np.ndarray], list[np.ndarray], float]:
-    """Resample demos to one common sampling period for the learner.
+    """Resample demos to one common sampling period for the learner (along geodesics).
 
     Parameters
     ----------
@@ -83,12 +78,8 @@ def prepare_demos(
         n = max(int(round(t0[-1] / dt)) + 1, 2)
         tt = np.minimum(np.arange(n) * dt, t0[-1])
         tt[-1] = t0[-1]
-        p = np.stack([np.interp(tt, t0, d.p[:, k]) for k in range(3)], axis=1)
-        qc = _continuous(d.q)
-        q = np.stack([np.interp(tt, t0, qc[:, k]) for k in range(4)], axis=1)
-        q /= np.linalg.norm(q, axis=1, keepdims=True)
-        positions.append(p)
-        orientations.append(q)
+        positions.append(interpolate(Euclidean(3), t0, d.p, tt))
+        orientations.append(interpolate(UnitQuaternion(), t0, make_quaternions_continuous(d.q), tt))
     return positions, orientations, dt
 
 

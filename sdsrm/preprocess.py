@@ -190,6 +190,7 @@ def resample(manifold: Manifold, demo: ArrayLike, n_samples: int) -> Array:
     ----------
     manifold : Manifold
     demo : array, shape (L, *point_shape)
+        Samples equally spaced in time.
     n_samples : int
 
     Returns
@@ -200,11 +201,39 @@ def resample(manifold: Manifold, demo: ArrayLike, n_samples: int) -> Array:
     if n_samples < 2:
         raise ValueError(f"n_samples must be >= 2, got {n_samples}")
     length = demo.shape[0]
-    s = np.linspace(0.0, length - 1.0, n_samples)
-    i = np.minimum(np.floor(s).astype(int), length - 2)
-    frac = (s - i).reshape(-1, *([1] * len(manifold.point_shape)))
+    return interpolate(manifold, np.arange(float(length)), demo, np.linspace(0.0, length - 1.0, n_samples))
+
+
+def interpolate(manifold: Manifold, times: ArrayLike, demo: ArrayLike, new_times: ArrayLike) -> Array:
+    """A demonstration sampled at ``times``, interpolated along geodesics at ``new_times``.
+
+    Parameters
+    ----------
+    manifold : Manifold
+    times : array, shape (L,)
+        Strictly increasing, ``L >= 2``.
+    demo : array, shape (L, *point_shape)
+        For quaternions, make the sequence sign-continuous first
+        (:func:`make_quaternions_continuous`) so each step is the short arc it was recorded as.
+    new_times : array, shape (N,)
+        Within ``[times[0], times[-1]]`` (clipped to it).
+
+    Returns
+    -------
+    array, shape (N, *point_shape)
+    """
+    times = np.asarray(times, dtype=float)
+    demo = np.asarray(demo, dtype=float)
+    new_times = np.clip(np.asarray(new_times, dtype=float), times[0], times[-1])
+    if times.ndim != 1 or times.shape[0] < 2 or demo.shape[0] != times.shape[0]:
+        raise ValueError(f"times must have shape (L,) with L >= 2 matching demo's {demo.shape[0]} samples, "
+                         f"got {times.shape}")
+    i = np.clip(np.searchsorted(times, new_times, side="right") - 1, 0, times.shape[0] - 2)
+    frac = ((new_times - times[i]) / (times[i + 1] - times[i])).reshape(-1, *([1] * len(manifold.point_shape)))
     base = demo[i]
-    return manifold.exp(base, frac * manifold.log(base, demo[i + 1]))
+    out = manifold.exp(base, frac * manifold.log(base, demo[i + 1]))
+    # A time that falls on a sample gives that sample exactly (the last one is the goal).
+    return np.where(frac == 1.0, demo[i + 1], np.where(frac == 0.0, base, out))
 
 
 def subsample(demo: ArrayLike, step: int) -> Array:

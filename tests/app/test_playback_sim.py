@@ -91,3 +91,32 @@ def test_kinesthetic_recording_on_the_sim(tmp_path):
     assert d.duration > 1.5 and np.allclose(np.diff(d.t), 0.02, atol=2e-3)
     assert np.linalg.norm(d.p[-1] - (p0 + [0.0, 0.15, -0.05])) < 0.01  # the hand followed the handle
     assert len(list(tmp_path.glob("demo-*.json"))) == 1
+
+
+def test_negated_quaternion_demos_take_the_short_way(tmp_path):
+    """q and -q are one rotation: demos stored as -q (one of them flipping sign half way) train the
+    same skill, and the hand turns the short way to the goal."""
+    from app.storage import bundle_to_bytes
+
+    demos = default_demos()
+    flipped = [d.copy(q=-d.q) for d in demos]
+    half = len(flipped[1].q) // 2
+    flipped[1].q[half:] *= -1.0
+    s = Session(DemoStore(tmp_path), SimLink(), auto_play=False)
+    assert s.import_bytes("negated.json", bundle_to_bytes(flipped)).ok
+    assert s.train().ok
+    assert s.job.wait(30) and s.job.status == "done", s.job.message
+    assert s.play("first demo").ok
+    q_start = demos[0].q[0]
+    angles = []
+    for _ in range(int(12.0 / 0.02)):
+        s.advance(0.02)
+        angles.append(s.sim.ee_pose()[1])
+    p, q = s.sim.ee_pose()
+    assert np.linalg.norm(p - GOAL_P) < 0.005
+    assert quat_distance(q, demos[0].q[-1]) < 0.02
+    # The hand's orientation path from the start of the skill: no long way round.
+    path = np.array(angles[int(len(angles) * 0.25):])
+    turned = sum(quat_distance(a, b) for a, b in zip(path[:-1], path[1:]))
+    assert turned < 1.5 * quat_distance(q_start, demos[0].q[-1]) + 0.2, f"turned {np.degrees(turned):.0f} deg"
+    s.stop()

@@ -68,3 +68,22 @@ def test_align_to_goal_keeps_starts_and_meets_at_the_mean() -> None:
         assert np.allclose(o[0], d[0]) and np.allclose(o[-1], g)
     given, g2 = align_to_goal(m, demos, goal=np.array([0.5, 0.5]))
     assert np.allclose(g2, [0.5, 0.5]) and np.allclose(given[0][-1], [0.5, 0.5])
+
+
+def test_interpolate_hits_samples_and_stays_on_the_manifold():
+    from sdsrm.manifolds import quat_exp
+    from sdsrm.preprocess import interpolate, make_quaternions_continuous
+
+    m = UnitQuaternion()
+    rng = np.random.default_rng(3)
+    q = make_quaternions_continuous(quat_exp(0.4 * rng.normal(size=(6, 3))))
+    t = np.cumsum(rng.uniform(0.01, 0.1, size=6))
+    out = interpolate(m, t, q, t)
+    np.testing.assert_array_equal(out, q)  # exact at the samples, the goal included
+    mid = interpolate(m, t, q, 0.5 * (t[:-1] + t[1:]))
+    np.testing.assert_allclose(np.linalg.norm(mid, axis=1), 1.0, atol=1e-12)
+    # the midpoint lies halfway along the geodesic between its neighbours
+    np.testing.assert_allclose(m.dist(q[:-1], mid), m.dist(mid, q[1:]), atol=1e-9)
+    np.testing.assert_allclose(m.dist(q[:-1], mid) * 2, m.dist(q[:-1], q[1:]), atol=1e-9)
+    with pytest.raises(ValueError, match="matching"):
+        interpolate(m, t[:3], q, t)
