@@ -123,3 +123,27 @@ def test_two_tabs_and_bad_train(app, browser):
     assert not errors, errors
     for p in (first, second):
         p.close()
+
+
+SCRIPT_NAME = '<img src=x onerror="window.pwned=1"><iframe srcdoc="<script>parent.pwned=2</script>">'
+
+
+def test_a_script_name_stays_text(app, browser):
+    """A demo renamed to markup is shown as its text in another tab, and nothing in it runs."""
+    errors: list[str] = []
+    first, second = (_open(browser, app, errors) for _ in range(2))
+    _choose(first, app, "Demo", "stack 1")
+    first.get_by_label("Name", exact=True).fill(SCRIPT_NAME)
+    first.get_by_role("button", name="Rename").click()
+    app.waits.locator("the new name, as text, in the other tab",
+                      second.get_by_text('<img src=x onerror="window.pwned=1">', exact=False).first, UI_REACTION_S)
+    for page in (first, second):
+        assert page.evaluate("window.pwned") is None
+        assert page.locator("iframe[srcdoc]").count() == 0 and page.locator("img[src=x]").count() == 0
+    _choose(second, app, "Demo", SCRIPT_NAME)  # rename it back
+    second.get_by_label("Name", exact=True).fill("stack 1")
+    second.get_by_role("button", name="Rename").click()
+    app.waits.locator("the old name back", first.get_by_text("Renamed").first, UI_REACTION_S)
+    assert not errors, errors
+    for p in (first, second):
+        p.close()
