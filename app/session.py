@@ -325,9 +325,10 @@ class Session:
         return self.notify("success", f"Imported {len(names)} demo(s) from {filename}: {', '.join(names)}")
 
     def export_bytes(self) -> bytes:
-        """All demos (hidden ones too) as one bundle file."""
+        """All demos (hidden ones too) as one bundle file (serialised without the session lock)."""
         with self.lock:
-            return bundle_to_bytes(self.demos)
+            demos = list(self.demos)
+        return bundle_to_bytes(demos)
 
     # ------------------------------------------------------------------------------------------
     # holding / handle
