@@ -70,7 +70,7 @@ TARGETS: dict[str, float] = {
     "unit_norm_dev": 1e-12,
     "real_time_factor": 5.0,
 }
-"""Targets of issue 4: upper bounds, except the real-time factor (a lower bound)."""
+"""Targets of the stacking experiment: upper bounds, except the real-time factor (a lower bound)."""
 
 
 @dataclass

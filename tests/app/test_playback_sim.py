@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-pytest.importorskip("sdsrm.skill", reason="sdsrm.skill (the lead's PoseSkill) is not there yet")
+pytest.importorskip("sdsrm.skill", reason="sdsrm.skill is not importable")
 
 from app.main import default_demos  # noqa: E402
 from app.quat import quat_distance  # noqa: E402

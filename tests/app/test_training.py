@@ -68,7 +68,7 @@ def test_format_report():
 
 
 def test_real_pose_skill_trains_on_default_demos():
-    pytest.importorskip("sdsrm.skill", reason="sdsrm.skill (the lead's PoseSkill) is not there yet")
+    pytest.importorskip("sdsrm.skill", reason="sdsrm.skill is not importable")
     from app.main import default_demos
 
     demos = default_demos()
