@@ -166,15 +166,9 @@ def execute(
     dt_skill = every * sim.dt
 
     skill.goal_position = spec.goal_p
-    # q and -q are the same orientation, but not the same goal for the orientation system: the
-    # sign far from the learned goal puts the demonstrated motion at the antipode of its chart,
-    # and the skill would turn the long way round.
-    learned_q = skill.goal_orientation
-    skill.goal_orientation = spec.goal_q if float(np.dot(spec.goal_q, learned_q)) >= 0.0 else -np.asarray(spec.goal_q)
+    skill.goal_orientation = spec.goal_q  # the skill takes q or -q, whichever is nearer its learned goal
     sim.reset(start_joints)
-    p0, q0 = sim.ee_pose()
-    if float(np.dot(q0, skill.goal_orientation)) < 0.0:
-        q0 = -q0  # the start the short way from the goal, for the same reason
+    p0, q0 = sim.ee_pose()  # either sign: the skill turns the short way
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     rep = skill.start(p0, q0)
     d = rep.current
