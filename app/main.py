@@ -2,10 +2,12 @@
 
 Usage::
 
-    sdsrm-app [--host 127.0.0.1] [--port 8080] [--data DIR] [--status FILE] [--allow-origin URL ...]
+    sdsrm-app [--task stack|drill] [--host 127.0.0.1] [--port 8080] [--data DIR] [--status FILE]
+              [--allow-origin URL ...]
 
-On a fresh start (no demo file in ``DIR``) the embedded default demonstrations of the stacking
-task (``static/default_demos.json``) are copied into ``DIR``, so Train and Play work at once.
+On a fresh start (no demo file in ``DIR``) the embedded default demonstrations of the task
+(:mod:`app.tasks`: bottle stacking, or drilling) are copied into ``DIR``, so Train and Play work
+at once.
 Only the app's own pages may connect (:mod:`app.origin`); ``--allow-origin`` adds more (a
 reverse proxy). A ``--host`` other than a loopback address prints a warning: everyone who can
 reach that address can then drive the robot and read the demos. With ``--status FILE`` the app keeps a read-only JSON summary of its state in ``FILE`` (see
@@ -23,23 +25,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
+import numpy as np
+
 from app.storage import Demo, DemoStore, parse_demo_bytes
+from app.tasks import TASKS, get_task
 
-def _static_dir() -> Path:
-    """``static/`` of a checkout (editable install), else the copy a wheel installs as data."""
-    here = Path(__file__).resolve().parents[1] / "static"
-    if here.is_dir():
-        return here
-    return Path(sys.prefix) / "share" / "sdsrm" / "static"
-
-
-STATIC = _static_dir()
-DEFAULT_DEMOS = STATIC / "default_demos.json"
-
-
-def default_demos() -> list[Demo]:
-    """The embedded demo set of the stacking scene (three demonstrations)."""
-    return parse_demo_bytes(DEFAULT_DEMOS.read_bytes(), filename=str(DEFAULT_DEMOS))
+def default_demos(task: str = "stack") -> list[Demo]:
+    """The embedded demo set of a task (three demonstrations; see :mod:`app.tasks`)."""
+    path = get_task(task).demos_path
+    return parse_demo_bytes(path.read_bytes(), filename=str(path))
 
 
 @dataclass
@@ -66,7 +60,8 @@ class App:
 
 def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: int = 8080,
               seed_defaults: bool = True, start_loop: bool = True, skill_factory: Any = None,
-              status_path: str | os.PathLike[str] | None = None, allow_origins: Sequence[str] = ()) -> App:
+              status_path: str | os.PathLike[str] | None = None, allow_origins: Sequence[str] = (),
+              task: str = "stack") -> App:
     """Create the session, the Viser server and the UI, and start the simulation loop.
 
     Parameters
@@ -85,11 +80,13 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
         Keep a read-only status file there (:mod:`app.status`).
     allow_origins : sequence of str
         Web origins allowed to connect besides the app's own (:mod:`app.origin`).
+    task : str
+        A task of :data:`app.tasks.TASKS`: its scene, start configuration and default demos.
 
     Raises
     ------
     ValueError
-        If an entry of ``allow_origins`` is not an origin.
+        If an entry of ``allow_origins`` is not an origin, or ``task`` is unknown.
     """
     import viser
 
@@ -99,17 +96,20 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
     from app.simlink import SimLink
     from app.ui import AppUI
 
+    the_task = get_task(task)
     store = DemoStore(data)
     seeded = False
     if seed_defaults and store.is_empty():
-        for d in default_demos():
+        for d in default_demos(task):
             store.add(d)
         seeded = True
-    sim = SimLink()
+    from app.sim import PandaSim
+
+    sim = SimLink(PandaSim(scene=the_task.scene), ready_q=np.array(the_task.ready_joints))
     session = Session(store, sim, skill_factory=skill_factory)
     skipped = [n for n in session.notices if n.level == "warning" and n.text.startswith("Skipped")]
     if seeded:
-        session.notify("info", f"Loaded the default stacking demos into {store.folder}: press Train")
+        session.notify("info", f"Loaded the default {the_task.title} demos into {store.folder}: press Train")
     elif skipped:
         session.notify("warning", f"Loaded {len(session.demos)} demo(s) from {store.folder}; skipped "
                                   f"{len(skipped)} unreadable file(s), left untouched (see Messages)")
@@ -123,7 +123,9 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
               file=sys.stderr, flush=True)
     server = viser.ViserServer(host=host, port=port, verbose=False)
     install_origin_guard(server, allowed_origins(host, server.get_port(), origins_wanted))
-    ui = AppUI(server, session, load_visual_urdf(), scene_objects("stack"))
+    ui = AppUI(server, session, load_visual_urdf(), scene_objects(the_task.scene))
+    server.initial_camera.position = the_task.camera_position
+    server.initial_camera.look_at = the_task.camera_look_at
     if start_loop:
         session.start_loop()
     app = App(server, session, ui, f"http://{host}:{server.get_port()}")
@@ -144,18 +146,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="sdsrm-app", description=__doc__.split("\n\n")[0])
     parser.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1)")
     parser.add_argument("--port", type=int, default=8080, help="port (default 8080)")
-    parser.add_argument("--data", default="data", help="folder of demo files (default ./data)")
+    parser.add_argument("--task", choices=list(TASKS), default="stack",
+                        help="the task to teach: bottle stacking (default) or drilling, each with its own demos")
+    parser.add_argument("--data", help="folder of demo files (default ./data, ./data-drill for the drilling task)")
     parser.add_argument("--status", metavar="FILE", help="keep a read-only JSON status of the app in FILE")
     parser.add_argument("--allow-origin", action="append", default=[], metavar="URL",
                         help="also accept browser connections from this origin, e.g. https://robots.example.org "
                              "(repeatable; the app's own address is always accepted)")
     args = parser.parse_args(argv)
+    data = args.data or get_task(args.task).default_data
     try:
-        app = build_app(args.data, host=args.host, port=args.port, status_path=args.status,
-                        allow_origins=args.allow_origin)
+        app = build_app(data, host=args.host, port=args.port, status_path=args.status,
+                        allow_origins=args.allow_origin, task=args.task)
     except ValueError as exc:
         parser.error(str(exc))
-    print(f"SDS-RM teaching app: open {app.url}  (demos in {Path(args.data).resolve()}; Ctrl+C to stop)", flush=True)
+    print(f"SDS-RM teaching app ({get_task(args.task).title}): open {app.url}  (demos in {Path(data).resolve()}; "
+          "Ctrl+C to stop)", flush=True)
     # A polite kill (SIGTERM) stops the app as Ctrl+C does: loop, server and status file.
     signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
     try:

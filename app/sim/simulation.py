@@ -68,6 +68,7 @@ class PandaSim:
     """
 
     def __init__(self, scene: Scene = "stack", **controller_options: Any) -> None:
+        self.scene = scene
         self.model = build_mujoco_model(scene)
         self.data = mujoco.MjData(self.model)
         self.controller = CartesianImpedanceController(self.model, **controller_options)

@@ -70,8 +70,6 @@ class AppUI:
         self._uid_of_label: dict[str, str] = {}
         self._build_gui()
         self._build_handles()
-        server.initial_camera.position = (1.0, -1.05, 0.62)
-        server.initial_camera.look_at = (0.38, -0.3, 0.2)
         session.add_frame_listener(self.on_frame)
 
     # ===================================================================================== GUI

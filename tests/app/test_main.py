@@ -70,3 +70,22 @@ def test_status_file_reports_state_and_goes_away(tmp_path):
     finally:
         app.stop()
     assert not status.exists()
+
+
+def test_the_drilling_task_has_its_own_scene_and_demos(tmp_path, capsys):
+    from app.sim import DRILL_GOAL_P
+
+    app = build_app(tmp_path, port=free_port(), start_loop=False, task="drill")
+    try:
+        demos = app.session.demos
+        assert [d.name for d in demos] == ["drill 1", "drill 2", "drill 3"]
+        assert all(abs(d.p[-1] - DRILL_GOAL_P).max() < 0.003 for d in demos)
+        assert "drilling" in app.session.notices[-1].text
+        assert app.session.sim.sim.scene == "drill"
+        p, _ = app.session.sim.ee_pose()
+        assert abs(p - demos[0].p[0]).max() < 0.15  # the hand starts at the container
+    finally:
+        app.stop()
+    with pytest.raises(SystemExit):
+        main(["--task", "welding"])
+    assert "invalid choice" in capsys.readouterr().err

@@ -51,6 +51,11 @@ def _choose(page, app, label: str, option: str) -> None:
     choice.click()
 
 
+def _text_field(page, label: str):
+    """The text input under ``label`` (viser's labels do not point at their inputs)."""
+    return page.get_by_text(label, exact=True).locator("xpath=following::input[1]")
+
+
 def _hand(app) -> np.ndarray:
     return np.array(app.status()["hand_position"])
 
@@ -133,7 +138,7 @@ def test_a_script_name_stays_text(app, browser):
     errors: list[str] = []
     first, second = (_open(browser, app, errors) for _ in range(2))
     _choose(first, app, "Demo", "stack 1")
-    first.get_by_label("Name", exact=True).fill(SCRIPT_NAME)
+    _text_field(first, "Name").fill(SCRIPT_NAME)
     first.get_by_role("button", name="Rename").click()
     app.waits.locator("the new name, as text, in the other tab",
                       second.get_by_text('<img src=x onerror="window.pwned=1">', exact=False).first, UI_REACTION_S)
@@ -141,7 +146,7 @@ def test_a_script_name_stays_text(app, browser):
         assert page.evaluate("window.pwned") is None
         assert page.locator("iframe[srcdoc]").count() == 0 and page.locator("img[src=x]").count() == 0
     _choose(second, app, "Demo", SCRIPT_NAME)  # rename it back
-    second.get_by_label("Name", exact=True).fill("stack 1")
+    _text_field(second, "Name").fill("stack 1")
     second.get_by_role("button", name="Rename").click()
     app.waits.locator("the old name back", first.get_by_text("Renamed").first, UI_REACTION_S)
     assert not errors, errors

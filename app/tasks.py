@@ -1,0 +1,124 @@
+"""The tasks the teaching app can show, each with its scene and its embedded demonstrations.
+
+``sdsrm-app --task stack`` (the default) is the paper's bottle stacking: the Panda holds a bottle
+above a table with a rack. ``sdsrm-app --task drill`` is the paper's drilling: the Panda holds a
+wooden plate taken from a container, to be brought to the drilling pose in front of a drill.
+
+Each task has a file of embedded demonstrations in ``static/`` that is copied into an empty data
+folder, so Train and Play work at once. The drilling demos are recorded by the simulated robot
+(:func:`app.sim.drilling.record_drilling_demos`); write them anew with
+``python -m app.tasks drill``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from app.sim.panda import DRILL_START_JOINTS
+from app.simlink import TASK_READY_Q
+
+
+def _static_dir() -> Path:
+    """``static/`` of a checkout (editable install), else the copy a wheel installs as data."""
+    here = Path(__file__).resolve().parents[1] / "static"
+    if here.is_dir():
+        return here
+    return Path(sys.prefix) / "share" / "sdsrm" / "static"
+
+
+STATIC = _static_dir()
+
+
+@dataclass(frozen=True)
+class Task:
+    """One task of the app.
+
+    Attributes
+    ----------
+    name : str
+        As given to ``--task``.
+    title : str
+        Shown in the GUI.
+    scene : str
+        The scene of :func:`app.sim.scene_objects` and :class:`app.sim.PandaSim`.
+    demos_file : str
+        File name of the embedded demos in ``static/``.
+    default_data : str
+        The data folder when ``--data`` is not given.
+    camera_position, camera_look_at : tuple of float
+        The initial view (m, base frame).
+    ready_joints : tuple of 7 float
+        The arm configuration (rad) the app starts in and pulls the redundancy towards.
+    """
+
+    name: str
+    title: str
+    scene: str
+    demos_file: str
+    default_data: str
+    camera_position: tuple[float, float, float]
+    camera_look_at: tuple[float, float, float]
+
+    ready_joints: tuple[float, ...]
+
+    @property
+    def demos_path(self) -> Path:
+        """The embedded demos."""
+        return STATIC / self.demos_file
+
+
+TASKS: dict[str, Task] = {
+    "stack": Task("stack", "bottle stacking", "stack", "default_demos.json", "data",
+                  (1.0, -1.05, 0.62), (0.38, -0.3, 0.2), tuple(TASK_READY_Q)),
+    "drill": Task("drill", "drilling", "drill", "drill_demos.json", "data-drill",
+                  (1.25, -0.95, 0.75), (0.45, -0.15, 0.25), tuple(DRILL_START_JOINTS)),
+}
+
+
+def get_task(name: str) -> Task:
+    """The task called ``name``.
+
+    Raises
+    ------
+    ValueError
+        Naming the known tasks.
+    """
+    try:
+        return TASKS[name]
+    except KeyError:
+        raise ValueError(f"unknown task {name!r}; available: {', '.join(TASKS)}") from None
+
+
+def write_drill_demos(out: Path | None = None) -> Path:
+    """Record the drilling demos in the simulation and write them as a demo bundle."""
+    from app.sim.drilling import record_drilling_demos
+    from app.storage import Demo, bundle_to_bytes
+
+    rec = record_drilling_demos(3)
+    demos = [
+        Demo(f"drill {i + 1}", np.arange(len(p)) * rec.dt, p, q)
+        for i, (p, q) in enumerate(zip(rec.positions, rec.orientations))
+    ]
+    out = out or TASKS["drill"].demos_path
+    out.write_bytes(bundle_to_bytes(demos))
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m app.tasks drill``: write the embedded drilling demos anew."""
+    parser = argparse.ArgumentParser(prog="python -m app.tasks", description=main.__doc__)
+    parser.add_argument("task", choices=["drill"], help="the task whose demos to record")
+    args = parser.parse_args(argv)
+    out = write_drill_demos()
+    print(f"wrote {out} ({out.stat().st_size / 1024:.0f} KB) for the {args.task} task")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
