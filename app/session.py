@@ -2,9 +2,16 @@
 
 :class:`Session` owns the one simulation, the demonstrations (through a
 :class:`app.storage.DemoStore`), the recorder, the training job, the trained skill and the
-playback. Viser runs GUI callbacks in a thread pool and the simulation loop runs in its own
+playback, and the saved skills (through a :class:`app.skills.SkillStore`). Viser runs GUI callbacks in a thread pool and the simulation loop runs in its own
 thread, so every method takes :attr:`Session.lock`. User mistakes never raise: each action
 returns a :class:`Notice` (also appended to :attr:`Session.notices`) that the GUI shows.
+
+Skills
+------
+A training that succeeds is saved at once as the active skill ("skill 1", ...); on start the
+session loads the active skill again, so Play works without Train. A skill whose files cannot be
+written stays in memory, not saved (:attr:`Session.skill_record` has no ``uid``), and **Save as**
+writes it once the folder is writable.
 
 Modes
 -----
@@ -16,6 +23,7 @@ Modes
 
 from __future__ import annotations
 
+import copy
 import threading
 import time
 from collections import deque
@@ -29,9 +37,11 @@ from app.config import InputError, check_point, check_quaternion
 from app.playback import Playback
 from app.quat import quat_slerp
 from app.recorder import Recorder, RecordingTooShort
+from app.skills import SkillRecord, SkillStore
 from app.storage import Demo, DemoFormatError, DemoStore, bundle_to_bytes, parse_demo_bytes, unique_name
 from app.text import name_problem, printable
-from app.training import SkillFactory, TrainingJob
+from app.training import SkillFactory, TrainingJob, prepare_demos
+from sdsrm.fileio import ModelFileError
 
 Mode = Literal["idle", "recording", "training", "playing"]
 Level = Literal["info", "success", "warning", "error"]
@@ -91,6 +101,9 @@ class Session:
         Low-pass filter (s) between the handle and the commanded pose.
     auto_play : bool
         Start playback as soon as training ends.
+    skill_store : SkillStore, optional
+        Where trained skills are saved; default ``skills/`` in the demo folder. Its active skill
+        is loaded at construction.
     """
 
     def __init__(
@@ -105,6 +118,7 @@ class Session:
         handle_time_constant: float = 0.05,
         auto_play: bool = True,
         max_recording_s: float = 60.0,
+        skill_store: SkillStore | None = None,
     ) -> None:
         self.lock = threading.RLock()
         self.store = store
@@ -124,6 +138,14 @@ class Session:
         self.demos: list[Demo] = []
         self.skill: Any = None
         self.report: dict[str, Any] = {}
+        self.skill_store = skill_store if skill_store is not None else SkillStore(store.folder / "skills")
+        #: the saved skills, as listed in the GUI
+        self.skill_records: list[SkillRecord] = []
+        #: what is known about the skill in memory (``uid`` empty while it is not saved)
+        self.skill_record: SkillRecord | None = None
+        #: the demos the skill in memory was trained on, as the learner saw them (teaching view)
+        self.skill_demos_prepared: tuple[list[np.ndarray], list[np.ndarray], float] | None = None
+        self._pending_skill_names: set[str] = set()
         self.job: TrainingJob | None = None
         self.playback: Playback | None = None
         self.last_trace: dict[str, np.ndarray] | None = None
@@ -158,6 +180,7 @@ class Session:
         self.frame_rate = 60.0
         self.realtime_factor = 1.0
         self.reload()
+        self.reload_skills()
 
     # ------------------------------------------------------------------------------------------
     # messages
@@ -461,21 +484,228 @@ class Session:
             if job.status != "done":
                 self.notify("error", job.message)
                 return
-            self.skill = job.skill
-            self.report = job.report
-            self.learned_goal = (
-                np.array(self.skill.goal_position, float).copy(),
-                np.array(self.skill.goal_orientation, float).copy(),
-            )
-            if self.goal_p is not None and self.goal_q is not None and self._goal_user_set:
-                self._apply_goal()
-            else:
-                self.goal_p, self.goal_q = self.learned_goal
+            names = [r.name for r in self.skill_records] + sorted(self._pending_skill_names)
+            record = SkillRecord(
+                name=unique_name(f"skill {len(self.skill_records) + 1}", names),
+                train_params=dict(job.params), report=dict(job.report),
+                demos=[d.copy(uid="" if d.uid in self.unsaved else d.uid) for d in job.demos])
+            self._use_skill(job.skill, record, job.prepared)
+            to_save = self._skill_for_file()
             self.notify("success", job.message)
             if self.auto_play:
                 self.play()
+        # The playback runs while the files are written.
+        self._save_skill_files(to_save, record, replaces=record)
+
+    def _use_skill(self, skill: Any, record: SkillRecord,
+                   prepared: tuple[list[np.ndarray], list[np.ndarray], float] | None) -> None:
+        """Make ``skill`` the one in memory (call with the lock held)."""
+        self.skill = skill
+        self.report = dict(record.report)
+        self.skill_record = record
+        self.skill_demos_prepared = prepared
+        self.learned_goal = (
+            np.array(self.skill.goal_position, float).copy(),
+            np.array(self.skill.goal_orientation, float).copy(),
+        )
+        if self.goal_p is not None and self.goal_q is not None and self._goal_user_set:
+            self._apply_goal()
+        else:
+            self.goal_p, self.goal_q = self.learned_goal
+        self._changed()
 
     _goal_user_set = False
+
+    # ------------------------------------------------------------------------------------------
+    # saved skills
+    def reload_skills(self) -> list[str]:
+        """(Re)read the list of saved skills and load the active one; returns the messages."""
+        records, problems = self.skill_store.load()
+        active, more = self.skill_store.active()
+        problems += more
+        loaded: tuple[Any, SkillRecord] | None = None
+        record = next((r for r in records if r.uid == active), None)
+        if active is not None and record is None:
+            problems.append(f"The active skill {active} is not among the saved skills; no skill was loaded")
+        elif record is not None:
+            try:
+                loaded = (self.skill_store.read_model(record.uid), record)
+            except (ModelFileError, OSError) as exc:
+                problems.append(f"Skipped the skill {record.name!r}: {exc}. The file was left untouched.")
+        with self.lock:
+            self.skill_records = records
+            for msg in problems:
+                self.notify("warning", msg)
+            if loaded is not None and self.mode not in ("training", "playing"):
+                self._use_skill(loaded[0], loaded[1], self._prepared(loaded[1]))
+                self._adopt_train_params(loaded[1])
+            self._changed()
+        return problems
+
+    def skills(self) -> list[SkillRecord]:
+        """The saved skills, in file order."""
+        with self.lock:
+            return list(self.skill_records)
+
+    def skill_by_uid(self, uid: str) -> SkillRecord | None:
+        """The saved skill with this uid, or None."""
+        with self.lock:
+            return next((r for r in self.skill_records if r.uid == uid), None)
+
+    @property
+    def skill_saved(self) -> bool:
+        """Whether the skill in memory is saved (False when there is none)."""
+        with self.lock:
+            return self.skill_record is not None and bool(self.skill_record.uid)
+
+    @staticmethod
+    def _prepared(record: SkillRecord) -> tuple[list[np.ndarray], list[np.ndarray], float] | None:
+        try:
+            return prepare_demos(record.demos)
+        except ValueError:  # a skill saved without its demos
+            return None
+
+    def _adopt_train_params(self, record: SkillRecord) -> None:
+        """Take the training parameters of a loaded skill for the next training, where valid."""
+        known = {k: v for k, v in record.train_params.items() if k in self.train_params}
+        try:
+            self.set_train_params(**known)
+        except InputError:
+            pass  # the sliders keep their values; the skill itself is loaded as it was saved
+
+    def _skill_for_file(self) -> Any:
+        """A copy of the skill in memory with its learned goal, for writing while it plays (lock held)."""
+        model = copy.deepcopy(self.skill)
+        if self.learned_goal is not None:
+            model.goal_position, model.goal_orientation = (x.copy() for x in self.learned_goal)
+        return model
+
+    def _save_skill_files(self, model: Any, record: SkillRecord, *, replaces: SkillRecord) -> Notice:
+        """Write ``model`` as a new skill without the lock; if the skill in memory is still the
+        one described by ``replaces``, the new record describes it and becomes the active one."""
+        with self.lock:
+            self._pending_skill_names.add(record.name)
+        try:
+            stored = self.skill_store.add(model, record)
+        except Exception as exc:  # noqa: BLE001 - a disk or learner error must not lose the skill in memory
+            return self.notify("error", f"Could not save the skill {record.name!r} ({type(exc).__name__}: {exc}). "
+                                        "The skill in memory is kept until the app stops: press Save as to try "
+                                        "again")
+        finally:
+            with self.lock:
+                self._pending_skill_names.discard(record.name)
+        with self.lock:
+            self.skill_records.append(stored)
+            self._changed()
+            where = self.skill_store.model_path(stored.uid)
+            if self.skill_record is not replaces:  # trained or loaded another one meanwhile
+                return self.notify("success", f"Saved the skill {stored.name!r} ({where})")
+            self.skill_record = stored
+            try:
+                self.skill_store.set_active(stored.uid)
+            except OSError as exc:
+                return self.notify("warning", f"Saved the skill {stored.name!r} ({where}), but could not mark it "
+                                              f"as the one to load on start ({exc})")
+            return self.notify("success", f"Saved the skill {stored.name!r} ({where}); it is loaded on start")
+
+    def save_skill(self, name: str | None = None) -> Notice:
+        """Save the skill in memory under a new name (default: its own) and make that the active one."""
+        with self.lock:
+            current = self.skill_record
+            if self.skill is None or current is None:
+                return self.notify("warning", "No skill to save: train one first (press Train)")
+            name = current.name if name is None else name
+            problem = name_problem(name)
+            if problem:
+                return self.notify("warning", f"Not saved: {problem}")
+            taken = [r.name for r in self.skill_records] + sorted(self._pending_skill_names)
+            record = current.copy(name=unique_name(name.strip(), taken), uid="")
+            model = self._skill_for_file()
+        return self._save_skill_files(model, record, replaces=current)
+
+    def load_skill(self, uid: str) -> Notice:
+        """Make a saved skill the one in memory and the active one (a playback stops)."""
+        with self.lock:
+            record = self.skill_by_uid(uid)
+            if record is None:
+                return self.notify("error", "No such skill (was it deleted in another tab?)")
+            if self.mode == "training":
+                return self.notify("warning", "Wait until training ends")
+        # The model file is read without the lock.
+        try:
+            model = self.skill_store.read_model(record.uid)
+        except (ModelFileError, OSError) as exc:
+            return self.notify("error", f"Could not load the skill {record.name!r}: {exc}. The file was left "
+                                        "untouched.")
+        prepared = self._prepared(record)
+        with self.lock:
+            if self.mode == "training":
+                return self.notify("warning", "Wait until training ends")
+            if self.mode == "playing":
+                self._stop_playback(None)
+            self._use_skill(model, record, prepared)
+            self._adopt_train_params(record)
+            try:
+                self.skill_store.set_active(record.uid)
+            except OSError as exc:
+                return self.notify("warning", f"Loaded the skill {record.name!r}, but could not mark it as the one "
+                                              f"to load on start ({exc})")
+            return self.notify("success", f"Loaded the skill {record.name!r}: press Play")
+
+    def rename_skill(self, uid: str, name: str) -> Notice:
+        """Rename a saved skill (names stay unique)."""
+        problem = name_problem(name)
+        if problem:
+            return self.notify("warning", f"Not renamed: {problem}")
+        with self.lock:
+            record = self.skill_by_uid(uid)
+            if record is None:
+                return self.notify("error", "No such skill (was it deleted in another tab?)")
+            name = name.strip()
+            if name == record.name:
+                return self.notify("info", f"The skill is already named {name!r}")
+            taken = [r.name for r in self.skill_records if r.uid != uid] + sorted(self._pending_skill_names)
+            updated = record.copy(name=unique_name(name, taken))
+            self._pending_skill_names.add(updated.name)
+        try:
+            self.skill_store.update(updated)  # the description holds the demo copies: without the lock
+        except OSError as exc:
+            return self.notify("error", f"Could not rename the skill {record.name!r}: {exc}")
+        finally:
+            with self.lock:
+                self._pending_skill_names.discard(updated.name)
+        with self.lock:
+            if record in self.skill_records:
+                self.skill_records[self.skill_records.index(record)] = updated
+            if self.skill_record is record:
+                self.skill_record = updated
+            self._changed()
+            return self.notify("success", f"Renamed the skill {record.name!r} to {updated.name!r}")
+
+    def delete_skill(self, uid: str) -> Notice:
+        """Delete a saved skill: its files move to ``trash/``; if it is in memory it is unloaded."""
+        with self.lock:
+            record = self.skill_by_uid(uid)
+            if record is None:
+                return self.notify("error", "No such skill (was it deleted in another tab?)")
+            try:
+                where = self.skill_store.delete(uid)
+            except OSError as exc:
+                return self.notify("error", f"Could not delete the skill {record.name!r}: {exc}")
+            self.skill_records.remove(record)
+            self._changed()
+            text = f"Deleted the skill {record.name!r} (its files were moved to {where})"
+            if self.skill_record is not record:
+                return self.notify("info", text)
+            if self.mode == "playing":
+                self._stop_playback(None)
+            self.skill, self.skill_record, self.report = None, None, {}
+            self.skill_demos_prepared, self.learned_goal = None, None
+            try:
+                self.skill_store.set_active(None)
+            except OSError as exc:
+                return self.notify("warning", f"{text}; it was in use and is unloaded, but {exc}")
+            return self.notify("info", f"{text}; it was in use and is unloaded: train or load another")
 
     # ------------------------------------------------------------------------------------------
     # playback
@@ -648,7 +878,8 @@ class Session:
     def summary(self) -> dict[str, Any]:
         """A small, JSON-ready summary of the state (what :mod:`app.status` publishes).
 
-        Keys: ``mode``, ``demos`` and ``visible_demos`` (counts), ``skill_trained``,
+        Keys: ``mode``, ``demos`` and ``visible_demos`` (counts), ``skill_trained``, ``skill``
+        (the name of the skill in memory, or None), ``skill_saved``, ``skills`` (saved skills, count),
         ``sim_time`` (s), ``hand_position`` (m, base frame), ``frame_rate`` (Hz),
         ``realtime_factor``, ``notice`` (the last message: ``id``, ``level``, ``text``, or None).
         """
@@ -660,6 +891,9 @@ class Session:
                 "demos": len(self.demos),
                 "visible_demos": sum(not d.hidden for d in self.demos),
                 "skill_trained": self.skill is not None,
+                "skill": None if self.skill_record is None else self.skill_record.name,
+                "skill_saved": self.skill_saved,
+                "skills": len(self.skill_records),
                 "sim_time": float(self.sim.time),
                 "hand_position": [float(v) for v in p],
                 "frame_rate": self.measured_frame_rate(),

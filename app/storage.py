@@ -216,7 +216,7 @@ def demo_from_dict(d: Any, *, where: str = "demo", repairs: list[str] | None = N
     missing = [k for k in ("t", "p", "q") if k not in d]
     if missing:
         raise DemoFormatError(f"{where}: missing key(s) {', '.join(missing)}; a demo needs t, p and q")
-    name = _checked_name(d.get("name") or "demo", where, repairs)
+    name = checked_name(d.get("name") or "demo", where, repairs)
     hidden = d.get("hidden", False)
     if not isinstance(hidden, bool):
         raise DemoFormatError(f"{where}: hidden must be true or false, got {hidden!r}")
@@ -224,13 +224,30 @@ def demo_from_dict(d: Any, *, where: str = "demo", repairs: list[str] | None = N
     return Demo(name=name, t=t, p=p, q=q, hidden=hidden)
 
 
-def _checked_name(raw: Any, where: str, repairs: list[str] | None) -> str:
+def checked_name(raw: Any, where: str, repairs: list[str] | None, *, error: type[ValueError] = DemoFormatError,
+                 fallback: str = "demo") -> str:
+    """A name read from a file: valid as it is, else repaired and reported, or refused.
+
+    Parameters
+    ----------
+    raw : object
+        The name as read.
+    where : str
+        Names the file (or the item in it) in messages.
+    repairs : list of str, optional
+        Given, an invalid name is repaired (:func:`app.text.repair_name`) and a message appended
+        here; else it is refused.
+    error : type of ValueError
+        Raised for a refused name.
+    fallback : str
+        The repaired name when nothing of ``raw`` is left.
+    """
     problem = name_problem(raw)
     if problem is None:
         return raw.strip()
     if repairs is None:
-        raise DemoFormatError(f"{where}: {problem}")
-    name = repair_name(raw)
+        raise error(f"{where}: {problem}")
+    name = repair_name(raw, fallback)
     repairs.append(f"{where}: {problem}; it is shown as {name!r} (rename it to fix the file)")
     return name
 
@@ -278,7 +295,7 @@ def parse_demo_bytes(data: bytes, *, filename: str = "upload", repairs: list[str
         if missing:
             raise DemoFormatError(f"{filename}: .npz lacks array(s) {', '.join(missing)}")
         raw_name = str(z["name"]) if "name" in z else Path(filename).stem
-        name = _checked_name(raw_name, filename, repairs)
+        name = checked_name(raw_name, filename, repairs)
         t, p, q = validate_arrays(z["t"], z["p"], z["q"], where=filename)
         return [Demo(name=name, t=t, p=p, q=q)]
     try:

@@ -7,11 +7,13 @@ a linear dynamical system that converges to the goal. Both are only for tests of
 
 from __future__ import annotations
 
+import json
 import time
 
 import numpy as np
 
 from app.quat import quat_distance, quat_slerp
+from sdsrm.fileio import ModelFileError, atomic_write_bytes, npz_bytes, read_npz
 from sdsrm.skill import DesiredPose
 
 GOAL_P = np.array([0.474, 0.185, 0.155])
@@ -110,6 +112,28 @@ class FakeSkill:
 
     def start(self, p0, q0):
         return FakeRep(self, p0, q0)
+
+    def save(self, path) -> None:
+        """One ``.npz`` file, written as ``PoseSkill.save`` writes (atomically)."""
+        meta = {"n_components": self.n_components, "k_p_goal": self.k_p_goal, "gain": self.gain,
+                "fit_report": self.fit_report}
+        atomic_write_bytes(path, npz_bytes({"fake_skill": np.array(json.dumps(meta)),
+                                            "goal_position": np.asarray(self.goal_position, float),
+                                            "goal_orientation": np.asarray(self.goal_orientation, float)}))
+
+    @classmethod
+    def load(cls, path) -> "FakeSkill":
+        """Read a file of :meth:`save`; ``ModelFileError`` for anything else, as ``PoseSkill.load``."""
+        files = read_npz(path)
+        try:
+            meta = json.loads(str(files["fake_skill"]))
+            skill = cls(n_components=meta["n_components"], k_p_goal=meta["k_p_goal"], gain=meta["gain"])
+            skill.fit_report = meta["fit_report"]
+            skill.goal_position = files["goal_position"].reshape(3)
+            skill.goal_orientation = files["goal_orientation"].reshape(4)
+        except (KeyError, ValueError, TypeError) as exc:
+            raise ModelFileError(f"{path}: not a fake skill ({type(exc).__name__}: {exc})") from None
+        return skill
 
 
 __all__ = ["FakeSim", "FakeSkill", "GOAL_P", "GOAL_Q", "quat_distance"]
