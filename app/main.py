@@ -72,7 +72,7 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
     Parameters
     ----------
     data : path
-        The folder of demo files.
+        The folder of demo files; saved skills live in its ``skills/`` folder (:mod:`app.skills`).
     host, port : str, int
         Where the server listens.
     seed_defaults : bool
@@ -108,13 +108,16 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
     sim = SimLink()
     session = Session(store, sim, skill_factory=skill_factory)
     skipped = [n for n in session.notices if n.level == "warning" and n.text.startswith("Skipped")]
+    skill = session.skill_record
+    then = f" and the saved skill {skill.name!r}" if skill is not None else ""
     if seeded:
         session.notify("info", f"Loaded the default stacking demos into {store.folder}: press Train")
     elif skipped:
-        session.notify("warning", f"Loaded {len(session.demos)} demo(s) from {store.folder}; skipped "
+        session.notify("warning", f"Loaded {len(session.demos)} demo(s) from {store.folder}{then}; skipped "
                                   f"{len(skipped)} unreadable file(s), left untouched (see Messages)")
     else:
-        session.notify("info", f"Loaded {len(session.demos)} demo(s) from {store.folder}")
+        session.notify("info", f"Loaded {len(session.demos)} demo(s) from {store.folder}{then}"
+                               + (": press Play" if skill is not None else ""))
     origins_wanted = list(allow_origins)
     allowed_origins(host, port, origins_wanted)  # a malformed --allow-origin fails before the server starts
     if not is_loopback_host(host):

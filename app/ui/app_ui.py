@@ -68,6 +68,7 @@ class AppUI:
         self._frames_drawn = 0
         self._last_trace: dict[str, np.ndarray] | None = None
         self._uid_of_label: dict[str, str] = {}
+        self._skill_uid_of_label: dict[str, str] = {}
         self._build_gui()
         self._build_handles()
         server.initial_camera.position = (1.0, -1.05, 0.62)
@@ -97,6 +98,11 @@ class AppUI:
             self.btn_train = gui.add_button("Train", icon=viser.Icon.BRAIN, color="green")
             self.progress = gui.add_progress_bar(0.0, visible=False)
             self.report_md = gui.add_markdown("*No skill trained yet.*")
+            with gui.add_folder("Saved skills", expand_by_default=False):
+                self.skill_dd = gui.add_dropdown("Skill", options=["(none)"], initial_value="(none)")
+                self.skill_name = gui.add_text("Name", initial_value="",
+                                               hint="The name for Save as and Rename")
+                self.skill_buttons = gui.add_button_group("Action", options=self._SKILL_ACTIONS)
             self.start_dd = gui.add_dropdown("Start from", options=s.start_options(), initial_value=s.start_choice)
             self.btn_play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, color="blue")
             self.btn_reset_goal = gui.add_button("Reset goal")
@@ -167,15 +173,57 @@ class AppUI:
         """The demo whose label the dropdown shows (labels are unique, see :meth:`_labels`)."""
         return self._uid_of_label.get(self.demo_dd.value)
 
+    @staticmethod
+    def _unique_labels(items: list[tuple[str, str]]) -> dict[str, str]:
+        """``(label, uid)`` pairs as a dict label -> uid, a repeated label made unique by its uid."""
+        labels: dict[str, str] = {}
+        for label, uid in items:
+            if label in labels:
+                label = f"{label} [{uid}]"
+            labels[label] = uid
+        return labels
+
     def _labels(self, demos: list[Any]) -> dict[str, str]:
         """A unique dropdown label for each demo, label -> uid."""
-        labels: dict[str, str] = {}
-        for d in demos:
-            label = d.name + (" (not saved)" if d.uid in self.session.unsaved else "") + (" (hidden)" if d.hidden else "")
-            if label in labels:
-                label = f"{label} [{d.uid}]"
-            labels[label] = d.uid
-        return labels
+        return self._unique_labels([
+            (d.name + (" (not saved)" if d.uid in self.session.unsaved else "") + (" (hidden)" if d.hidden else ""),
+             d.uid) for d in demos])
+
+    def _skill_labels(self, records: list[Any], active_uid: str | None) -> dict[str, str]:
+        """A unique dropdown label for each saved skill, label -> uid."""
+        return self._unique_labels([(r.name + (" (in use)" if r.uid == active_uid else ""), r.uid) for r in records])
+
+    #: The buttons of the Saved skills folder.
+    _SKILL_ACTIONS = ("Load", "Save as", "Rename", "Delete")
+
+    def skill_action(self, action: str, event: Any = None) -> Notice:
+        """What a button of the Saved skills folder does, on the chosen skill and the Name field."""
+        s = self.session
+        uid = self._skill_uid_of_label.get(self.skill_dd.value)
+        name = self.skill_name.value
+        if action == "Save as":
+            notice = s.save_skill(name if name.strip() else None)
+        elif uid is None:
+            notice = s.notify("warning", f"Choose a saved skill to {action.lower()}")
+        elif action == "Load":
+            notice = s.load_skill(uid)
+            if notice.ok:
+                self._show_train_params()
+        elif action == "Rename":
+            notice = s.rename_skill(uid, name)
+        elif action == "Delete":
+            notice = s.delete_skill(uid)
+        else:
+            raise InputError(f"Unknown skill action {action!r}; choose one of {', '.join(self._SKILL_ACTIONS)}")
+        self._tell(event, notice)
+        return notice
+
+    def _show_train_params(self) -> None:
+        """Put the training parameters of the session (those of a loaded skill) on the sliders."""
+        params = self.session.train_params
+        self.sl_k.value = params["n_components"]
+        self.sl_kp.value = params["k_p_goal"]
+        self.num_gain.value = 0.0 if params["gain"] is None else params["gain"]
 
     def _guarded(self, register: Callable[[Callable[[Any], None]], Any]) -> Callable[[Callable[[Any], None]], Any]:
         """``@self._guarded(button.on_click)``: register a callback that never raises into viser.
@@ -272,6 +320,15 @@ class AppUI:
                 self._tell(event, s.notify("warning", "Choose a demo to delete"))
                 return
             self._tell(event, s.delete_demo(uid))
+
+        @g(self.skill_dd.on_update)
+        def _(event: Any) -> None:
+            record = s.skill_by_uid(self._skill_uid_of_label.get(self.skill_dd.value, ""))
+            self.skill_name.value = record.name if record else ""
+
+        @g(self.skill_buttons.on_click)
+        def _(event: Any) -> None:
+            self.skill_action(str(self.skill_buttons.value), event)
 
         @g(self.upload.on_upload)
         def _(event: Any) -> None:
@@ -417,6 +474,8 @@ class AppUI:
             skill = s.skill
             report = dict(s.report)
             options = s.start_options()
+            records = list(s.skill_records)
+            in_memory = s.skill_record
         self._uid_of_label = self._labels(demos)
         labels = list(self._uid_of_label) or ["(none)"]
         self.btn_save_again.visible = bool(s.unsaved)
@@ -438,8 +497,24 @@ class AppUI:
         self.demos_md.content = "\n".join(rows) if demos else "*No demos: press Record and drag the hand.*"
         colors = {d.uid: PALETTE[i % len(PALETTE)] for i, d in enumerate(demos)}
         self.scene.draw_demos([d for d in demos if not d.hidden], colors)
-        if skill is not None and report:
-            self.report_md.content = "**Trained:** " + format_report(report)
+        if skill is None:
+            self.report_md.content = "*No skill trained yet.*"
+        else:
+            content = "**Trained:** " + format_report(report) if report else "**Trained.**"
+            if in_memory is not None:
+                saved = "" if in_memory.uid else " (not saved: press Save as)"
+                content += f"  \nSkill: *{md(in_memory.name)}*{saved}"
+            self.report_md.content = content
+        in_use_uid = in_memory.uid if in_memory is not None else None
+        chosen_uid = self._skill_uid_of_label.get(self.skill_dd.value)
+        self._skill_uid_of_label = self._skill_labels(records, in_use_uid)
+        skill_labels = list(self._skill_uid_of_label) or ["(none)"]
+        if tuple(self.skill_dd.options) != tuple(skill_labels):
+            self.skill_dd.options = skill_labels
+            # Keep the chosen skill chosen when its label changes (renamed, or now in use).
+            chosen = [label for label, uid in self._skill_uid_of_label.items() if uid == chosen_uid]
+            in_use = [label for label, uid in self._skill_uid_of_label.items() if uid == in_use_uid]
+            self.skill_dd.value = (chosen or in_use or skill_labels)[0]
         if s.goal_p is None and not self._dragging_goal:
             gp, gq = self._default_goal()
             self.goal_handle.position, self.goal_handle.wxyz = gp, gq
@@ -495,16 +570,16 @@ class AppUI:
         s = self.session
         with s.lock:
             skill = s.skill
-            job = s.job
+            prepared = s.skill_demos_prepared
         part = self.teach_dd.value
         key = (id(skill), part)
         if key == self._teaching_key:
             return
         self._teaching_key = key
-        if skill is None or job is None or job.prepared is None:
+        if skill is None or prepared is None:
             self.teaching.show_empty("Train a skill to see its tangent space here")
             return
-        pos, ori, dt = job.prepared
+        pos, ori, dt = prepared
         try:
             data = teaching_data(skill, part, pos, ori, dt)
         except Exception as exc:  # noqa: BLE001

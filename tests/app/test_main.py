@@ -1,5 +1,7 @@
 """The command line and the app assembly (server, session, UI) without a browser."""
 
+import time
+
 import pytest
 
 from app.main import build_app, main
@@ -70,3 +72,48 @@ def test_status_file_reports_state_and_goes_away(tmp_path):
     finally:
         app.stop()
     assert not status.exists()
+
+
+def test_a_trained_skill_is_back_after_a_restart_and_managed_in_the_gui(tmp_path):
+    app = build_app(tmp_path, port=free_port(), start_loop=False)
+    try:
+        app.session.auto_play = False
+        assert app.session.train().ok
+        assert app.session.job.wait(60) and app.session.job.status == "done", app.session.job.message
+        assert app.session.skill_saved
+    finally:
+        app.stop()
+    app = build_app(tmp_path, port=free_port(), start_loop=False)  # restart
+    try:
+        s, ui = app.session, app.ui
+        assert s.skill is not None and s.skill_record.name == "skill 1"
+        assert "press Play" in s.status and app.status()["skill"] == "skill 1"
+        ui._slow_refresh(s.frame())
+        assert "Trained:" in ui.report_md.content and ui.skill_dd.value == "skill 1 (in use)"
+        assert ui.skill_name.value == "skill 1"
+        ui.skill_name.value = "<b>stack</b>"
+        assert ui.skill_action("Save as").ok
+        ui._slow_refresh(s.frame())
+        assert list(ui.skill_dd.options) == ["skill 1", "<b>stack</b> (in use)"]
+        assert md("<b>stack</b>") in ui.report_md.content  # escaped: user text is never markup
+        ui.skill_dd.value = "skill 1"
+        assert ui.skill_name.value == "skill 1"
+        assert ui.skill_action("Load").ok and s.skill_record.name == "skill 1"
+        ui.skill_name.value = "first"
+        assert ui.skill_action("Rename").ok
+        ui._slow_refresh(s.frame())
+        assert ui.skill_dd.value == "first (in use)"
+        ui.skill_dd.value = "<b>stack</b>"
+        ui.skill_name.value = "stack"
+        assert ui.skill_action("Rename").ok
+        ui._slow_refresh(s.frame())
+        assert ui.skill_dd.value == "stack"  # still the chosen one under its new label
+        assert ui.skill_action("Delete").ok
+        ui._slow_refresh(s.frame())
+        assert list(ui.skill_dd.options) == ["first (in use)"]
+        assert s.play().ok
+    finally:
+        deadline = time.monotonic() + 10.0
+        while ui._prediction_busy and time.monotonic() < deadline:  # the path drawn in the background
+            time.sleep(0.01)
+        app.stop()
