@@ -147,7 +147,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="sdsrm-app", description=__doc__.split("\n\n")[0])
     parser.add_argument("--host", default="127.0.0.1", help="interface to listen on (default 127.0.0.1)")
     parser.add_argument("--port", type=int, default=8080, help="port (default 8080)")
-    parser.add_argument("--data", default="data", help="folder of demo files (default ./data)")
+    parser.add_argument("--data", default="data", help="folder of demo files, with saved skills in its skills/ (default ./data)")
     parser.add_argument("--status", metavar="FILE", help="keep a read-only JSON status of the app in FILE")
     parser.add_argument("--allow-origin", action="append", default=[], metavar="URL",
                         help="also accept browser connections from this origin, e.g. https://robots.example.org "
