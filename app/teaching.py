@@ -115,13 +115,10 @@ def teaching_data(
     data = positions if part == "position" else orientations
     demos, base, mapped = [], [], []
     k = float(model.gain_)
-    step = float(getattr(model, "dt_", dt))
     for x in data:
-        x = np.asarray(x, float)
-        if part == "orientation" and np.dot(x[-1], model.goal_) < 0:
-            x = -x
+        x = m.canonical(model.goal_, np.asarray(x, float))  # q or -q: the goal's side, as fit takes it
         c = np.asarray(m.log_coords(model.goal_, x), float).reshape(len(x), -1)
-        a = c[0][None, :] * (1.0 - k * step) ** np.arange(len(c))[:, None]
+        a = model.base_trajectory(c[0], len(c), dt)
         demos.append(c)
         base.append(a)
         mapped.append(np.asarray(model.psi(a), float))

@@ -368,7 +368,7 @@ class SDSRM:
         self.dt_ = float(dt)
 
         # Base trajectories (eq. 13, exact flow) from each demonstration's first point.
-        base = [c[0][None, :] * np.exp(-k * dt * np.arange(len(c)))[:, None] for c in coords]
+        base = [self.base_trajectory(c[0], len(c)) for c in coords]
         a = np.concatenate(base)
         b = np.concatenate(coords)
         if not peak > 0.0:
@@ -517,6 +517,29 @@ class SDSRM:
         else:
             self._origin = m.identity()
             self._goal_coords = m.log_coords(self._origin, self._goal)
+
+    def base_trajectory(self, a0: ArrayLike, n_samples: int, dt: float | None = None) -> Array:
+        """The base system's path from ``a0``: ``a_l = exp(-k dt l) a0`` (eq. 13, its exact flow).
+
+        Parameters
+        ----------
+        a0 : array, shape (dim,)
+            Start in chart coordinates.
+        n_samples : int
+            Samples ``l = 0 .. n_samples - 1``.
+        dt : float, optional
+            Sampling time; default the demonstrations' ``dt_``.
+
+        Returns
+        -------
+        array, shape (n_samples, dim)
+            The base trajectories the map was fitted on, for ``a0`` a demonstration's start.
+        """
+        if not hasattr(self, "gain_"):  # set early in fit, which uses this method
+            raise NotFittedError("this SDSRM model is not fitted yet; call fit(demos, dt) first")
+        step = self.dt_ if dt is None else positive_number(dt, "dt")
+        a0 = np.asarray(a0, dtype=float).reshape(1, -1)
+        return a0 * np.exp(-self.gain_ * step * np.arange(whole_number(n_samples, "n_samples")))[:, None]
 
     def to_chart(self, x: ArrayLike) -> Array:
         """Chart coordinates (the learned map's space); ``(..., *point_shape)`` -> ``(..., dim)``."""

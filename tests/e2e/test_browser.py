@@ -130,7 +130,7 @@ def test_two_tabs_and_bad_train(app, browser):
         p.close()
 
 
-SCRIPT_NAME = '<img src=x onerror="window.pwned=1"><iframe srcdoc="<script>parent.pwned=2</script>">'
+SCRIPT_NAME = '<img src=x onerror=pwned=1><iframe srcdoc="<script>parent.pwned=2</script>">'
 
 
 def test_a_script_name_stays_text(app, browser):
@@ -141,7 +141,7 @@ def test_a_script_name_stays_text(app, browser):
     _text_field(first, "Name").fill(SCRIPT_NAME)
     first.get_by_role("button", name="Rename").click()
     app.waits.locator("the new name, as text, in the other tab",
-                      second.get_by_text('<img src=x onerror="window.pwned=1">', exact=False).first, UI_REACTION_S)
+                      second.get_by_text("<img src=x onerror=pwned=1>", exact=False).first, UI_REACTION_S)
     for page in (first, second):
         assert page.evaluate("window.pwned") is None
         assert page.locator("iframe[srcdoc]").count() == 0 and page.locator("img[src=x]").count() == 0
