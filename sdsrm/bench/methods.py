@@ -30,7 +30,11 @@ Methods
     mean demonstration (a DMP learns one demonstration, like FDM in the paper) and started from
     each demo's own first point.
 
-FDM and E-FLOW are not implemented (see :data:`NOT_IMPLEMENTED`).
+``FDM``
+    Fast diffeomorphic matching (Perrin & Schlehuber-Caissier 2016, :mod:`sdsrm.bench.fdm`)
+    in the goal tangent space: 250 locally weighted translations bend the straight line from
+    the mean demonstration's start to the goal onto the mean demonstration; the DS is the
+    pullback of ``dz/dt = -k z``, started from any point through the inverse map.
 """
 
 from __future__ import annotations
@@ -48,8 +52,6 @@ Array = NDArray[np.float64]
 
 #: Methods of the paper's Table 3 that this benchmark leaves out, with the reason.
 NOT_IMPLEMENTED: dict[str, str] = {
-    "FDM": "fast diffeomorphic matching (Perrin & Schlehuber-Caissier 2016): the paper ran code "
-    "provided by its authors; it is not re-implemented here",
     "E-FLOW": "Euclideanizing flows (Rana et al. 2020) needs a deep-learning stack (PyTorch) "
     "that this project does not depend on",
 }
@@ -264,6 +266,82 @@ class DSCholesky(_EuclideanDS):
         return cholesky_rebuild(v)
 
 
+# --------------------------------------------------------------------------------- FDM
+class FDM(Method):
+    """Fast diffeomorphic matching in the tangent space at the goal (the paper's FDM baseline).
+
+    In goal-tangent coordinates divided by the mean demonstration's largest distance from the
+    goal (the widths of the translations are relative to it), :func:`sdsrm.bench.fdm.fit_translations`
+    matches the source ``z_l = z_0 exp(-k t_l)`` (the linear DS from the mean demonstration's
+    start ``z_0``; ``k = ln(100) / T``, as SDS-RM's default gain) onto the mean demonstration
+    ``y_l`` (mean over the demos of the goal-tangent coordinates at each time step), plus the
+    pair ``(0, 0)``. The learned DS is the pullback of ``dz/dt = -k z`` through ``Phi``:
+    ``dx/dt = J_Phi(z) (-k z)``, ``z = Phi^-1(x)``; its flow is ``Phi(exp(-k t) Phi^-1(x_0))``,
+    which :meth:`reproduce` evaluates exactly. ``Phi(0) = 0``, so every start converges to the
+    goal. ``n_components`` is not used (FDM has ``n_kernels`` translations instead).
+
+    Parameters
+    ----------
+    manifold : Manifold
+    n_components, seed : int
+        Accepted for the common interface; FDM is deterministic.
+    n_kernels : int
+        Translations (the paper's Table 3: 250).
+    max_lipschitz : float
+        Bound of ``rho beta sqrt(2) exp(-1/2)`` per translation (< 1: invertible).
+    """
+
+    name = "FDM"
+
+    def __init__(
+        self, manifold: Manifold, *, n_components: int = 10, seed: int = 0, n_kernels: int = 250,
+        max_lipschitz: float = 0.95,
+    ) -> None:
+        super().__init__(manifold, n_components=n_components, seed=seed)
+        self.n_kernels = int(n_kernels)
+        self.max_lipschitz = float(max_lipschitz)
+
+    def fit(self, demos: Sequence[ArrayLike], dt: float) -> FDM:
+        from .fdm import fit_translations
+
+        demos_ = _check_demos(demos, self.manifold)
+        m = self.manifold
+        n = min(d.shape[0] for d in demos_)
+        self.goal_ = m.mean(np.stack([d[-1] for d in demos_]))
+        mean_demo = np.mean([m.log_coords(self.goal_, d[:n]) for d in demos_], axis=0)  # (n, dim)
+        self.scale_ = float(np.max(np.linalg.norm(mean_demo, axis=1)))
+        if not self.scale_ > 0.0:
+            raise ValueError("the mean demonstration does not move: every sample is at the goal")
+        self.gain_ = float(np.log(100.0) / (dt * (n - 1)))
+        target = mean_demo / self.scale_
+        source = target[0][None, :] * np.exp(-self.gain_ * dt * np.arange(n))[:, None]
+        zero = np.zeros((1, m.dim))
+        self.map_ = fit_translations(
+            np.vstack([source, zero]), np.vstack([target, zero]), self.n_kernels, max_lipschitz=self.max_lipschitz
+        )
+        return self
+
+    def velocity(self, coords: ArrayLike) -> Array:
+        """The learned DS ``J_Phi(z) (-k z)``, ``z = Phi^-1(x)``, in goal-tangent coordinates ``(..., dim)``."""
+        x = np.asarray(coords, dtype=float) / self.scale_
+        z = self.map_.inverse(x)
+        _, jac = self.map_.forward_with_jacobian(z)
+        return -self.gain_ * self.scale_ * np.einsum("...ij,...j->...i", jac, z)
+
+    def reproduce(self, x0: ArrayLike, n_steps: int, dt: float) -> Array:
+        return self.reproduce_many(np.asarray(x0, dtype=float)[None], n_steps, dt)[0]
+
+    def reproduce_many(self, x0s: ArrayLike, n_steps: int, dt: float) -> Array:
+        m = self.manifold
+        x0 = np.asarray(x0s, dtype=float)
+        z0 = self.map_.inverse(np.asarray(m.log_coords(self.goal_, x0)) / self.scale_)  # (B, dim)
+        decay = np.exp(-self.gain_ * dt * np.arange(int(n_steps)))  # (n,)
+        coords = self.map_.forward(decay[None, :, None] * z0[:, None, :]) * self.scale_  # (B, n, dim)
+        out = np.asarray(m.exp_coords(self.goal_, coords))
+        out[:, 0] = x0  # the flow starts at x0; Phi(Phi^-1(x0)) differs from it by round-off only
+        return out
+
+
 # ------------------------------------------------------------------------------- R-GMM
 class RGMM(Method):
     """Time-driven GMR in the tangent space at the goal (R-GMM of the paper, simplified).
@@ -371,7 +449,7 @@ class QuaternionDMP(Method):
 
 #: All methods, by name (the order of the tables).
 METHODS: dict[str, type[Method]] = {
-    cls.name: cls for cls in (SDSRMMethod, DSNormalize, DSCholesky, RGMM, QuaternionDMP)
+    cls.name: cls for cls in (SDSRMMethod, DSNormalize, DSCholesky, RGMM, FDM, QuaternionDMP)
 }
 
 

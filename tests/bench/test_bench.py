@@ -77,9 +77,9 @@ def test_rmse() -> None:
 
 
 def test_method_registry() -> None:
-    assert list(METHODS) == ["SDS-RM", "DS+Normalize", "DS+Cholesky", "R-GMM", "DMP"]
-    assert method_names("uq") == ["SDS-RM", "DS+Normalize", "R-GMM", "DMP"]
-    assert method_names("spd") == ["SDS-RM", "DS+Cholesky", "R-GMM"]
+    assert list(METHODS) == ["SDS-RM", "DS+Normalize", "DS+Cholesky", "R-GMM", "FDM", "DMP"]
+    assert method_names("uq") == ["SDS-RM", "DS+Normalize", "R-GMM", "FDM", "DMP"]
+    assert method_names("spd") == ["SDS-RM", "DS+Cholesky", "R-GMM", "FDM"]
     assert resolve_method("sds-rm").name == "SDS-RM"
     with pytest.raises(ValueError, match="unknown method 'FLOW'; valid: SDS-RM"):
         resolve_method("FLOW")
@@ -158,7 +158,7 @@ def test_cli_markdown(tmp_path: Path) -> None:
     text = md.read_text()
     assert text.startswith("# Benchmark results")
     assert "sdsrm-bench rlasa --manifold spd --methods SDS-RM --motions Angle" in text
-    assert "| spd | SDS-RM |" in text and "| spd | FDM | not run | 0.042 ± 0.029 |" in text
+    assert "| spd | SDS-RM |" in text and "| spd | FDM | not selected | 0.042 ± 0.029 |" in text
     assert main(["efficiency", *args]) == 0
     assert "## Data efficiency" in md.read_text()
 
