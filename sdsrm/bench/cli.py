@@ -82,6 +82,23 @@ def _parse_kw(items: Sequence[str] | None) -> dict[str, Any]:
     return out
 
 
+def _parse_method_kw(items: Sequence[str] | None) -> dict[str, dict[str, Any]]:
+    """``["FDM:n_kernels=100"]`` -> ``{"FDM": {"n_kernels": 100}}`` (method names resolved)."""
+    from .methods import resolve_method
+
+    out: dict[str, dict[str, Any]] = {}
+    for item in items or []:
+        name, sep, kv = item.partition(":")
+        if not sep:
+            raise SystemExit(f"sdsrm-bench: error: expected METHOD:KEY=VALUE, got {item!r}")
+        try:
+            method = resolve_method(name).name
+        except ValueError as exc:
+            raise SystemExit(f"sdsrm-bench: error: {exc}") from None
+        out.setdefault(method, {}).update(_parse_kw([kv]))
+    return out
+
+
 def _check_motions(motions: Sequence[str] | None) -> list[str] | None:
     if not motions:
         return None
@@ -139,6 +156,29 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="extra keyword arguments of sdsrm.SDSRM for the SDS-RM method, e.g. gain=1.0 reg=1e-6",
     )
+    p.add_argument(
+        "--method-kw",
+        nargs="+",
+        metavar="METHOD:KEY=VALUE",
+        help="extra keyword arguments of any method, e.g. DS+Normalize:rollout=stateless FDM:n_kernels=100",
+    )
+    p.add_argument(
+        "--n-perturbed", type=int, default=10, help="perturbed starts per motion for the second protocol (default 10; 0: none)"
+    )
+    p.add_argument(
+        "--perturb-distance",
+        type=float,
+        default=0.1,
+        help="tangent distance of the perturbed starts from a demo's first point, in RMSE units (default 0.1)",
+    )
+    p.add_argument("--jobs", type=int, default=1, help="motions fitted in parallel (joblib; -1: all cores; default 1)")
+    p.add_argument(
+        "--backend",
+        choices=["loky", "dask"],
+        default="loky",
+        help="loky: local worker processes; dask: an existing Dask cluster at --scheduler (default loky)",
+    )
+    p.add_argument("--scheduler", metavar="ADDRESS", help="address of a running Dask scheduler, e.g. tcp://host:8786")
     _add_common(p)
 
     p = sub.add_parser("efficiency", help="data efficiency: train on 101 samples, reproduce 1000 (Fig. 8)")
@@ -204,24 +244,41 @@ def cmd_rlasa(args: argparse.Namespace) -> int:
     motions = _check_motions(args.motions)
     methods = _check_methods(args.methods)
     kw = _parse_kw(args.sdsrm_kw)
+    method_kwargs = _parse_method_kw(args.method_kw)
+    if kw:
+        method_kwargs.setdefault("SDS-RM", {}).update(kw)
+    if args.backend == "dask" and not args.scheduler:
+        raise SystemExit("sdsrm-bench: error: --backend dask needs --scheduler ADDRESS (a running Dask scheduler)")
     machine_start = machine_description()
     print(f"sdsrm-bench rlasa on {machine_start}")
     print("BLAS/OpenMP thread pools pinned to 1 thread (threadpoolctl) for every method while timing.")
-    if kw:
-        print(f"SDS-RM options: {kw}")
+    if args.jobs != 1 or args.backend == "dask":
+        where = f"Dask cluster {args.scheduler}" if args.backend == "dask" else "local worker processes"
+        print(f"Motions run in parallel: {args.jobs} jobs on {where}; each job times its own fits.")
+    for name, options in method_kwargs.items():
+        print(f"{name} options: {options}")
     sys.stdout.flush()
-    results, notes = run_rlasa(
-        manifolds,
-        motions,
-        methods,
-        n_components=args.n_components,
-        seed=args.seed,
-        long_factor=args.long_factor,
-        tt_repeat=args.tt_repeat,
-        progress=not args.no_progress,
-        method_kwargs={"SDS-RM": kw} if kw else None,
-    )
-    print(format_table(results, notes, tt_repeat=args.tt_repeat))
+    try:
+        results, notes = run_rlasa(
+            manifolds,
+            motions,
+            methods,
+            n_components=args.n_components,
+            seed=args.seed,
+            long_factor=args.long_factor,
+            tt_repeat=args.tt_repeat,
+            progress=not args.no_progress,
+            method_kwargs=method_kwargs or None,
+            n_perturbed=args.n_perturbed,
+            perturb_distance=args.perturb_distance,
+            n_jobs=args.jobs,
+            backend=args.backend,
+            scheduler=args.scheduler,
+        )
+    except RuntimeError as exc:
+        raise SystemExit(f"sdsrm-bench: error: {exc}") from None
+    protocol = dict(n_perturbed=args.n_perturbed, perturb_distance=args.perturb_distance)
+    print(format_table(results, notes, tt_repeat=args.tt_repeat, **protocol))
     summary = summarise(results)
     for man, by_method in results.items():
         for name, by_motion in by_method.items():
@@ -248,7 +305,8 @@ def cmd_rlasa(args: argparse.Namespace) -> int:
                 command=_command_line(args.argv),
                 machine=f"{machine_start} at the start, {_load()} at the end",
                 tt_repeat=args.tt_repeat,
-                settings=sdsrm_settings(n_components=args.n_components, seed=args.seed, **kw),
+                settings=sdsrm_settings(n_components=args.n_components, seed=args.seed, **method_kwargs.get("SDS-RM", {})),
+                **protocol,
             )
         )
         print(f"wrote {path}")

@@ -40,7 +40,7 @@ Methods
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, ClassVar, cast
 
 import numpy as np
@@ -93,6 +93,11 @@ class Method(ABC):
     manifolds: ClassVar[tuple[str, ...]] = ("uq", "spd")
     #: Whether the method is an optional peer whose package may be missing.
     optional: ClassVar[bool] = False
+    #: Whether it runs only when named (``--methods``), not in the default set (slow methods).
+    on_request: ClassVar[bool] = False
+    #: Whether the benchmark fits once untimed before timing (imports, caches); not worth it
+    #: for a method whose fit takes far longer than any one-off cost.
+    warm_up: ClassVar[bool] = True
 
     def __init__(self, manifold: Manifold, *, n_components: int = 10, seed: int = 0) -> None:
         self.manifold = manifold
@@ -154,13 +159,18 @@ class Method(ABC):
 class SDSRMMethod(Method):
     """SDS-RM (ours): :class:`sdsrm.SDSRM` with its defaults, closed-loop rollout.
 
-    Extra keyword arguments are passed to :class:`sdsrm.SDSRM` (e.g. ``gain``, ``inverse``).
+    Extra keyword arguments are passed to :class:`sdsrm.SDSRM` (e.g. ``gain``, ``inverse``);
+    ``rollout`` (:data:`ROLLOUTS`) replaces the stateful reproduction by the paper's eq. 11
+    integrated by explicit Euler steps in the chart (for comparisons of the reproduction).
     """
 
     name = "SDS-RM"
 
-    def __init__(self, manifold: Manifold, *, n_components: int = 10, seed: int = 0, **model_kwargs: Any) -> None:
+    def __init__(
+        self, manifold: Manifold, *, n_components: int = 10, seed: int = 0, rollout: str = "stateful", **model_kwargs: Any
+    ) -> None:
         super().__init__(manifold, n_components=n_components, seed=seed)
+        self.rollout = _check_rollout(rollout)
         self.model_kwargs = model_kwargs
 
     def fit(self, demos: Sequence[ArrayLike], dt: float) -> SDSRMMethod:
@@ -173,18 +183,91 @@ class SDSRMMethod(Method):
         return self
 
     def reproduce(self, x0: ArrayLike, n_steps: int, dt: float) -> Array:
-        return np.asarray(self.model_.rollout(np.asarray(x0, dtype=float), int(n_steps), dt))
+        return self.reproduce_many(np.asarray(x0, dtype=float)[None], n_steps, dt)[0]
 
     def reproduce_many(self, x0s: ArrayLike, n_steps: int, dt: float) -> Array:
-        return np.asarray(self.model_.rollout(np.asarray(x0s, dtype=float), int(n_steps), dt))
+        x0 = np.asarray(x0s, dtype=float)
+        if self.rollout.startswith("eq11"):
+            return euler_eq11(self.model_, x0, n_steps, dt, self.rollout, self.manifold.projection)
+        mode = "open_loop" if self.rollout == "open-loop" else "closed_loop"
+        return np.asarray(self.model_.rollout(x0, int(n_steps), dt, mode=mode))
 
 
 # ------------------------------------------------------------------ Euclidean baselines
-class _EuclideanDS(Method):
-    """A Euclidean SDS-RM on a vector representation, mapped back to the manifold every step."""
+#: How an SDS-RM model is rolled out: its stateful reproduction, the released scripts' open loop
+#: (``sdsrm.SDSRM.rollout(mode="open_loop")``), or the paper's eq. 11 at the current point per step.
+ROLLOUTS = ("stateful", "open-loop", "eq11-newton", "eq11-gmr")
 
-    def __init__(self, manifold: Manifold, *, n_components: int = 10, seed: int = 0, **model_kwargs: Any) -> None:
+
+def _check_rollout(rollout: str) -> str:
+    if rollout not in ROLLOUTS:
+        raise ValueError(f"unknown rollout {rollout!r}; valid: {', '.join(ROLLOUTS)}")
+    return rollout
+
+
+def eq11_velocity(model: Any, coords: Array, inverse: str) -> Array:
+    """Eq. 11, ``db/dt = -k J_psi(a) a`` with ``a = psi^-1(b)``, stateless, in chart coordinates.
+
+    Parameters
+    ----------
+    model : sdsrm.SDSRM
+        A fitted model.
+    coords : array, shape (B, dim)
+        Points in the model's chart.
+    inverse : {"eq11-newton", "eq11-gmr"}
+        The exact Newton inverse (:meth:`sdsrm.SDSRM.velocity`) or the swapped GMR of eq. 17.
+
+    Returns
+    -------
+    array, shape (B, dim)
+    """
+    if inverse == "eq11-newton":
+        return np.asarray(model.velocity(model.from_chart(coords)))
+    a = model.psi_inverse_gmr(coords)
+    _, jac = model.psi_with_jacobian(a)
+    return -model.gain_ * np.einsum("bij,bj->bi", jac, a)
+
+
+def euler_eq11(model: Any, x0: Array, n_steps: int, dt: float, inverse: str, project: Callable[[Array], Array]) -> Array:
+    """Explicit Euler on eq. 11 from points ``x0`` ``(B, *point_shape)``, ``project`` after each step.
+
+    Returns
+    -------
+    array, shape (B, n_steps, *point_shape)
+    """
+    x = project(np.asarray(x0, dtype=float))
+    out = [x]
+    for _ in range(int(n_steps) - 1):
+        c = np.asarray(model.to_chart(x))
+        x = project(model.from_chart(c + dt * eq11_velocity(model, c, inverse)))
+        out.append(x)
+    return np.stack(out, axis=1)
+
+
+class _EuclideanDS(Method):
+    """A Euclidean SDS-RM on a vector representation, mapped back to the manifold every step.
+
+    Parameters
+    ----------
+    manifold : Manifold
+    n_components, seed : int
+    rollout : {"stateful", "eq11-newton", "eq11-gmr"}
+        ``"stateful"`` (default): :meth:`sdsrm.SDSRM.start`'s reproduction, the projected point
+        fed back as the measured state (this implementation's stable reproduction).
+        ``"open-loop"``: the released scripts' open loop (the base state alone drives it; the
+        projected point is only the output).
+        ``"eq11-newton"`` / ``"eq11-gmr"``: the paper's reproduction, eq. 11 evaluated at the
+        current (projected) point and integrated by explicit Euler steps, with the exact Newton
+        inverse or with the swapped GMR of eq. 17 (``db/dt = -k J_psi(a) a``, ``a = psi^-1(b)``).
+    **model_kwargs
+        Passed to :class:`sdsrm.SDSRM` (e.g. ``gain``).
+    """
+
+    def __init__(
+        self, manifold: Manifold, *, n_components: int = 10, seed: int = 0, rollout: str = "stateful", **model_kwargs: Any
+    ) -> None:
         super().__init__(manifold, n_components=n_components, seed=seed)
+        self.rollout = _check_rollout(rollout)
         self.model_kwargs = model_kwargs
 
     @abstractmethod
@@ -207,11 +290,14 @@ class _EuclideanDS(Method):
         return self.reproduce_many(np.asarray(x0, dtype=float)[None], n_steps, dt)[0]
 
     def reproduce_many(self, x0s: ArrayLike, n_steps: int, dt: float) -> Array:
+        x = self._encode(self._decode(self._encode(np.asarray(x0s, dtype=float))))
+        if self.rollout.startswith("eq11"):
+            vecs = euler_eq11(self.model_, x, n_steps, dt, self.rollout, lambda v: self._encode(self._decode(v)))
+            return self._decode(vecs)
         # The Euclidean DS run as on a robot (sdsrm.SDSRM.start): after every step the point is
         # mapped back onto the manifold (the baseline's "extra normalisation step") and fed back
         # as the measured state, so the next step starts from the projected point.
-        x = self._encode(self._decode(self._encode(np.asarray(x0s, dtype=float))))
-        rep = self.model_.start(x)
+        rep = self.model_.start(x, mode="open_loop" if self.rollout == "open-loop" else "closed_loop")
         out = [self._decode(x)]
         for _ in range(int(n_steps) - 1):
             x = self._encode(self._decode(np.asarray(rep.step(dt, measured=x))))

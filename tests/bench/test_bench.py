@@ -45,17 +45,21 @@ def test_json_schema(slice_results: tuple[dict, list[str]]) -> None:
     results, _ = slice_results
     s = json.loads(json.dumps(summarise(results)))
     assert set(s) == {"uq", "spd"}
-    keys = {"rmse_mean", "rmse_std", "tt_mean", "tt_std", "conv_10", "conv_5", "per_motion"}
+    keys = {"rmse_mean", "rmse_std", "tt_mean", "tt_std", "conv_10", "conv_5", "dtwd_mean", "dtwd_std", "perturbed", "per_motion"}
     for man in s.values():
         assert set(man) == {"SDS-RM", "R-GMM"}
         for entry in man.values():
             assert set(entry) == keys
-            for k in keys - {"per_motion"}:
+            for k in keys - {"per_motion", "perturbed"}:
                 assert isinstance(entry[k], float)
+            assert set(entry["perturbed"]) == {"rmse_mean", "dtwd_mean", "conv_5"}
+            assert all(np.isfinite(v) for v in entry["perturbed"].values())
+            assert 0.0 < entry["dtwd_mean"] <= entry["rmse_mean"]
             assert set(entry["per_motion"]) == set(MOTIONS)
             for pm in entry["per_motion"].values():
-                assert set(pm) == {"rmse", "tt"}
+                assert set(pm) == {"rmse", "dtwd", "tt"}
                 assert len(pm["rmse"]) == 4 and all(isinstance(e, float) for e in pm["rmse"])
+                assert len(pm["dtwd"]) == 4
                 assert pm["tt"] > 0.0
 
 
