@@ -5,6 +5,7 @@ Subcommands
 ``rlasa``       the Riemannian LASA benchmark (paper, Table 3 and Fig. 6)
 ``efficiency``  train on 101-sample demos, reproduce the 1000-sample ones (paper, Fig. 8)
 ``s2``          tangent space at the goal vs one fixed tangent space on S^2 (paper, 5.4, Fig. 5)
+``rollouts``    SDS-RM and the Euclidean baselines under each reproduction rule (Table 3's gap)
 ``perf``        timing of the core (delegated to :mod:`sdsrm.bench.perf`)
 
 Examples
@@ -138,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .methods import METHODS
 
     parser = argparse.ArgumentParser(prog="sdsrm-bench", description="Benchmarks of SDS-RM (Saveriano et al. 2023).")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{rlasa,efficiency,s2,perf}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{rlasa,efficiency,s2,rollouts,perf}")
 
     p = sub.add_parser("rlasa", help="Riemannian LASA benchmark (Table 3, Fig. 6)")
     p.add_argument("--manifold", choices=sorted(RLASA_MANIFOLDS), default="both")
@@ -193,6 +194,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--span", type=float, default=120.0, help="latitude span of the N in degrees (default 120)")
     p.add_argument("--n-demos", type=int, default=7, help="demos of the N, 1 to 7 (default 7)")
     p.add_argument("--json", metavar="FILE", help="write the results as JSON")
+    p.add_argument("--markdown", metavar="FILE", help="append the table as a Markdown section to FILE")
+    _add_common(p)
+
+    p = sub.add_parser("rollouts", help="SDS-RM and the Euclidean baselines under each reproduction rule")
+    p.add_argument("--manifold", choices=sorted(RLASA_MANIFOLDS), default="both")
+    p.add_argument("--motions", nargs="+", metavar="NAME", help="LASA motions (default: the 26 of the paper)")
+    p.add_argument("--jobs", type=int, default=1, help="motions fitted in parallel (joblib; default 1)")
     p.add_argument("--markdown", metavar="FILE", help="append the table as a Markdown section to FILE")
     _add_common(p)
 
@@ -428,6 +436,24 @@ def cmd_s2(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_rollouts(args: argparse.Namespace) -> int:
+    """Run SDS-RM and the Euclidean baselines under each reproduction rule."""
+    from .experiments import format_rollouts, run_rollouts
+
+    motions = _check_motions(args.motions)
+    print(f"sdsrm-bench rollouts on {machine_description()}")
+    sys.stdout.flush()
+    res = run_rollouts(
+        RLASA_MANIFOLDS[args.manifold], motions, n_components=args.n_components, seed=args.seed,
+        progress=not args.no_progress, n_jobs=args.jobs,
+    )
+    text = format_rollouts(res)
+    print(text)
+    if args.markdown:
+        _append_markdown(args.markdown, "## The reproduction rule and the Euclidean baselines", args.argv, text)
+    return 0
+
+
 def cmd_perf(args: argparse.Namespace) -> int:
     """Delegate to :func:`sdsrm.bench.perf.run`."""
     missing = getattr(args, "perf_missing", None)
@@ -440,7 +466,7 @@ def cmd_perf(args: argparse.Namespace) -> int:
     return int(rc) if isinstance(rc, int) else 0
 
 
-COMMANDS = {"rlasa": cmd_rlasa, "efficiency": cmd_efficiency, "s2": cmd_s2, "perf": cmd_perf}
+COMMANDS = {"rlasa": cmd_rlasa, "efficiency": cmd_efficiency, "s2": cmd_s2, "rollouts": cmd_rollouts, "perf": cmd_perf}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,5 +1,6 @@
-"""The two smaller experiments: data efficiency (paper, Fig. 8) and goal vs fixed tangent space
-on ``S^2`` (paper, Section 5.4, Fig. 5)."""
+"""The smaller experiments: data efficiency (paper, Fig. 8), goal vs fixed tangent space on
+``S^2`` (paper, Section 5.4, Fig. 5), and how the reproduction rule moves the Riemannian LASA
+errors of SDS-RM and the Euclidean baselines (``sdsrm-bench rollouts``)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..datasets import LASA_MOTIONS, RiemannianDemos, n_shape_s2, riemannian_lasa
 from .methods import METHODS, resolve_method
-from .rlasa import Progress, _blas_limits, rmse
+from .rlasa import PAPER_TABLE3, Progress, _blas_limits, rmse, run_rlasa, summarise
 
 Array = NDArray[np.float64]
 
@@ -196,4 +197,74 @@ def format_sphere(data: RiemannianDemos, results: dict[str, SphereResult]) -> st
             f"{SPHERE_LABELS.get(v, v):<52} {a.mean():>9.4f}±{a.std():.4f} {g.mean():>8.4f}±{g.std():.4f} "
             f"{max(r.final_dist):15.2e} {r.tt:7.3f}"
         )
+    return "\n".join(lines)
+
+
+# ------------------------------------------------- reproduction rules on Riemannian LASA
+#: The reproduction rules compared by :func:`run_rollouts`: (label, method keyword arguments).
+ROLLOUT_VARIANTS: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("stateful (ours)", {"rollout": "stateful"}),
+    ("open loop (released scripts)", {"rollout": "open-loop"}),
+    ("eq. 11, swapped-GMR inverse", {"rollout": "eq11-gmr"}),
+    ("eq. 11, swapped-GMR inverse, k = L dt / 5", {"rollout": "eq11-gmr", "gain": 0.606}),
+    ("eq. 11, exact Newton inverse", {"rollout": "eq11-newton"}),
+)
+#: The methods compared on each manifold: SDS-RM and the Euclidean baseline of the paper.
+ROLLOUT_METHODS = {"uq": ("SDS-RM", "DS+Normalize"), "spd": ("SDS-RM", "DS+Cholesky")}
+
+
+def run_rollouts(
+    manifolds: Sequence[str] = ("uq", "spd"),
+    motions: Sequence[str] | None = None,
+    *,
+    variants: Sequence[tuple[str, dict[str, Any]]] = ROLLOUT_VARIANTS,
+    n_components: int = 10,
+    seed: int = 0,
+    long_factor: int = 5,
+    progress: bool = True,
+    n_jobs: int = 1,
+) -> dict[tuple[str, str, str], dict[str, Any]]:
+    """The paper's protocol for SDS-RM and the Euclidean baseline under each reproduction rule.
+
+    The model is fitted the same way in every row; only :meth:`Method.reproduce_many` changes
+    (see :data:`sdsrm.bench.methods.ROLLOUTS`).
+
+    Returns
+    -------
+    dict
+        ``{(manifold, method, variant label): summary entry}`` (:func:`sdsrm.bench.rlasa.summarise`).
+    """
+    out: dict[tuple[str, str, str], dict[str, Any]] = {}
+    for label, kw in variants:
+        for man in manifolds:
+            names = list(ROLLOUT_METHODS[man])
+            results, _ = run_rlasa(
+                [man], motions, names, n_components=n_components, seed=seed, long_factor=long_factor,
+                progress=progress, method_kwargs={n: dict(kw) for n in names}, n_perturbed=0, n_jobs=n_jobs,
+            )
+            for name, entry in summarise(results)[man].items():
+                out[(man, name, label)] = entry
+    return out
+
+
+def format_rollouts(results: dict[tuple[str, str, str], dict[str, Any]]) -> str:
+    """A text table of :func:`run_rollouts` with the paper's Table 3 RMSE beside each method."""
+    lines = [
+        f"{'manifold':<8} {'method':<13} {'reproduction':<42} {'RMSE':>13} {'RMSE (paper)':>13} "
+        f"{'DTWD':>13} {'conv 10 %':>9}"
+    ]
+    for (man, name, label), e in sorted(results.items(), key=lambda kv: (kv[0][0], kv[0][1] != "SDS-RM")):
+        p = PAPER_TABLE3.get(man, {}).get(name)
+        paper = f"{p[0]:.3f}±{p[1]:.3f}" if p else "-"
+        lines.append(
+            f"{man:<8} {name:<13} {label:<42} {e['rmse_mean']:>7.3f}±{e['rmse_std']:.3f} {paper:>13} "
+            f"{e['dtwd_mean']:>7.3f}±{e['dtwd_std']:.3f} {100 * e['conv_10']:8.1f}%"
+        )
+    lines.append(
+        "Same fits in every row (K = 10, this implementation's EM); only the reproduction differs. stateful: "
+        "the (a, r) reproduction of sdsrm.SDSRM; open loop: a follows the base DS, b = psi(a) + dt J_psi(a)(-k a); "
+        "eq. 11: db/dt = -k J_psi(a) a with a = psi^-1(b) at the current point, explicit Euler, the point "
+        "projected onto the manifold after every step (normalised quaternion, rebuilt Cholesky factor). "
+        "conv 10 %: after a rollout of 5x the demo length."
+    )
     return "\n".join(lines)

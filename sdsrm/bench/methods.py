@@ -52,8 +52,6 @@ Array = NDArray[np.float64]
 
 #: Methods of the paper's Table 3 that this benchmark leaves out, with the reason.
 NOT_IMPLEMENTED: dict[str, str] = {
-    "E-FLOW": "Euclideanizing flows (Rana et al. 2020) needs a deep-learning stack (PyTorch) "
-    "that this project does not depend on",
 }
 
 
@@ -428,6 +426,102 @@ class FDM(Method):
         return out
 
 
+# ------------------------------------------------------------------------------ E-FLOW
+class EFlow(Method):
+    """Euclideanizing flows (Rana et al. 2020, :mod:`sdsrm.bench.eflow`) in the goal tangent space.
+
+    Optional (needs PyTorch: ``pip install 'sdsrm[eflow]'``) and slow, so it runs only when
+    named (``--methods E-FLOW``). The data are the 4 demos' goal-tangent coordinates divided by
+    their largest norm, the velocities their central differences; the latent DS is
+    ``dy/dt = -k y`` with ``k = ln(100) / T`` (as SDS-RM's and FDM's base DS; ``dy/dt = -y`` in
+    units of ``T / ln 100``). Reproduction is the exact pullback flow, so it starts at ``x0`` and
+    converges to the goal. Training reports its progress on stderr (``progress=False`` silences it).
+
+    Parameters
+    ----------
+    manifold : Manifold
+    n_components : int
+        Not used (the flow's size is in ``n_layers``, ``n_features``).
+    seed : int
+        Seed of the random features and of the initialisation.
+    n_iter, n_layers, n_features, length_scale, learning_rate
+        See :class:`sdsrm.bench.eflow.FlowConfig`.
+    progress : bool
+    """
+
+    name = "E-FLOW"
+    optional = True
+    on_request = True
+    warm_up = False
+
+    @classmethod
+    def available(cls) -> tuple[bool, str]:
+        try:
+            import torch  # noqa: F401
+        except ImportError as exc:
+            return False, f"E-FLOW needs PyTorch: pip install 'sdsrm[eflow]' (the CPU build, torch==2.13.0) ({exc})"
+        return True, ""
+
+    def __init__(
+        self,
+        manifold: Manifold,
+        *,
+        n_components: int = 10,
+        seed: int = 0,
+        n_iter: int = 1000,
+        n_layers: int = 8,
+        n_features: int = 100,
+        length_scale: float = 0.45,
+        learning_rate: float = 5e-3,
+        progress: bool = True,
+    ) -> None:
+        from .eflow import FlowConfig
+
+        super().__init__(manifold, n_components=n_components, seed=seed)
+        self.config = FlowConfig(
+            n_layers=int(n_layers), n_features=int(n_features), length_scale=float(length_scale),
+            n_iter=int(n_iter), learning_rate=float(learning_rate),
+        )
+        self.progress = bool(progress)
+
+    def fit(self, demos: Sequence[ArrayLike], dt: float) -> EFlow:
+        import torch
+
+        from .eflow import train_flow
+
+        demos_ = _check_demos(demos, self.manifold)
+        m = self.manifold
+        self.goal_ = m.mean(np.stack([d[-1] for d in demos_]))
+        coords = [np.asarray(m.log_coords(self.goal_, d)) for d in demos_]
+        self.scale_ = float(max(np.max(np.linalg.norm(c, axis=1)) for c in coords))
+        if not self.scale_ > 0.0:
+            raise ValueError("the demonstrations do not move: every sample is at the goal")
+        self.gain_ = float(np.log(100.0) / np.mean([dt * (c.shape[0] - 1) for c in coords]))
+        pos = np.concatenate(coords) / self.scale_
+        vel = np.concatenate([np.gradient(c, dt, axis=0) for c in coords]) / self.scale_
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)  # as the benchmark pins BLAS for every method
+        try:
+            self.flow_, self.losses_ = train_flow(pos, vel, self.gain_, self.config, seed=self.seed, progress=self.progress)
+        finally:
+            torch.set_num_threads(threads)
+        return self
+
+    def reproduce(self, x0: ArrayLike, n_steps: int, dt: float) -> Array:
+        return self.reproduce_many(np.asarray(x0, dtype=float)[None], n_steps, dt)[0]
+
+    def reproduce_many(self, x0s: ArrayLike, n_steps: int, dt: float) -> Array:
+        from .eflow import flow_rollout
+
+        m = self.manifold
+        x0 = np.asarray(x0s, dtype=float)
+        c0 = np.asarray(m.log_coords(self.goal_, x0)) / self.scale_
+        coords = flow_rollout(self.flow_, c0, n_steps, dt, self.gain_) * self.scale_
+        out = np.asarray(m.exp_coords(self.goal_, coords))
+        out[:, 0] = x0  # psi^-1(psi(x0)) differs from x0 by round-off only
+        return out
+
+
 # ------------------------------------------------------------------------------- R-GMM
 class RGMM(Method):
     """Time-driven GMR in the tangent space at the goal (R-GMM of the paper, simplified).
@@ -535,7 +629,7 @@ class QuaternionDMP(Method):
 
 #: All methods, by name (the order of the tables).
 METHODS: dict[str, type[Method]] = {
-    cls.name: cls for cls in (SDSRMMethod, DSNormalize, DSCholesky, RGMM, FDM, QuaternionDMP)
+    cls.name: cls for cls in (SDSRMMethod, DSNormalize, DSCholesky, RGMM, FDM, QuaternionDMP, EFlow)
 }
 
 

@@ -545,6 +545,13 @@ def summarise(results: dict[str, dict[str, dict[str, MotionResult]]]) -> dict[st
     return out
 
 
+def _not_shown_tag(name: str) -> str:
+    """What a table says for a paper method that is not in the results."""
+    if name not in METHODS:
+        return "not run"
+    return "on request" if METHODS[name].on_request else "not selected"
+
+
 def _mean_or_nan(values: Sequence[float] | Sequence[bool]) -> float:
     return float(np.mean(values)) if len(values) else math.nan
 
@@ -609,7 +616,7 @@ def format_table(
             shown.add(name)
         for name, p in paper.items():
             if name not in shown:
-                tag = "not selected" if name in METHODS else "not run"
+                tag = _not_shown_tag(name)
                 lines.append(f"{name:<14} {tag:>17} {p[0]:.3f}±{p[1]:.3f} {'':>15} {'':>10} {p[2]:.3f}±{p[3]:.3f}")
     lines.append("")
     lines.append(
@@ -675,7 +682,7 @@ def format_markdown(
             )
         for name, p in paper.items():
             if name not in by_method:
-                tag = "not selected" if name in METHODS else "not run"
+                tag = _not_shown_tag(name)
                 out.append(
                     f"| {man} | {name} | {tag} | {p[0]:.3f} ± {p[1]:.3f} | | | {p[2]:.3f} ± {p[3]:.3f} | | | | | | | | |"
                 )

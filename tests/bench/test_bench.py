@@ -81,9 +81,9 @@ def test_rmse() -> None:
 
 
 def test_method_registry() -> None:
-    assert list(METHODS) == ["SDS-RM", "DS+Normalize", "DS+Cholesky", "R-GMM", "FDM", "DMP"]
-    assert method_names("uq") == ["SDS-RM", "DS+Normalize", "R-GMM", "FDM", "DMP"]
-    assert method_names("spd") == ["SDS-RM", "DS+Cholesky", "R-GMM", "FDM"]
+    assert list(METHODS) == ["SDS-RM", "DS+Normalize", "DS+Cholesky", "R-GMM", "FDM", "DMP", "E-FLOW"]
+    assert method_names("uq") == ["SDS-RM", "DS+Normalize", "R-GMM", "FDM", "DMP", "E-FLOW"]
+    assert method_names("spd") == ["SDS-RM", "DS+Cholesky", "R-GMM", "FDM", "E-FLOW"]
     assert resolve_method("sds-rm").name == "SDS-RM"
     with pytest.raises(ValueError, match="unknown method 'FLOW'; valid: SDS-RM"):
         resolve_method("FLOW")
@@ -172,7 +172,7 @@ def test_perf_subcommand_is_registered() -> None:
 
     parser = build_parser()
     sub = next(a for a in parser._actions if a.dest == "command")
-    assert set(sub.choices) == {"rlasa", "efficiency", "s2", "perf"}  # type: ignore[union-attr]
+    assert set(sub.choices) == {"rlasa", "efficiency", "s2", "rollouts", "perf"}  # type: ignore[union-attr]
 
 
 def test_perf_runs_and_reports_what_it_measured(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
