@@ -221,7 +221,8 @@ _MD_HEADER = (
     "# Benchmark results\n\n"
     "Measured by `sdsrm-bench` (the numbers below are its output, not hand-written). The first "
     "section is written by `sdsrm-bench rlasa --markdown`, the others are appended by "
-    "`sdsrm-bench s2 --markdown` and `sdsrm-bench efficiency --markdown` (run them in this order).\n\n"
+    "`sdsrm-bench s2 --markdown`, `sdsrm-bench efficiency --markdown` and "
+    "`sdsrm-bench rollouts --markdown` (run them in this order).\n\n"
 )
 
 

@@ -703,5 +703,21 @@ def format_markdown(
         out.append(f"- {k}: not run: {v}.")
     for n in notes:
         out.append(f"- note: {n}")
-    out.append("")
+    out += ["", PROTOCOLS_EXPLAINED, ""]
     return "\n".join(out)
+
+
+#: What each protocol of the table rewards (printed under the Markdown table).
+PROTOCOLS_EXPLAINED = """What each protocol rewards:
+
+- **RMSE (the paper's)**: every demo is reproduced from its own first point and compared sample by
+  sample. A method that replays what it was trained on from exactly those starts scores well even
+  if it would do something else a little way off; timing errors count as fully as shape errors.
+- **DTWD**: the same reproductions, compared after the best monotone time alignment. It rewards
+  the right path shape and forgives a path that is followed early or late; DTWD is never above the
+  time-indexed mean distance, and a large gap between the two means the timing, not the path, is off.
+- **perturbed**: starts near, not at, the demonstrated ones. RMSE and DTWD against the demo whose
+  start was moved, and how often the rollout still converges. It rewards a method that has
+  learned a vector field around the demonstrations (it must bring the nearby start back onto the
+  demonstrated motion and to the goal) and penalises replay. R-GMM ignores the start, so its
+  perturbed errors equal its unperturbed ones, but its motion does not start where the robot is."""

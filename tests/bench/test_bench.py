@@ -140,6 +140,10 @@ def test_cli_errors() -> None:
         main(["rlasa", "--motions", "Foo"])
     with pytest.raises(SystemExit, match="unknown method"):
         main(["rlasa", "--methods", "Bar"])
+    with pytest.raises(SystemExit, match="--backend dask needs --scheduler ADDRESS"):
+        main(["rlasa", "--backend", "dask"])
+    with pytest.raises(SystemExit, match="expected METHOD:KEY=VALUE"):
+        main(["rlasa", "--method-kw", "n_kernels=3"])
 
 
 def test_cli_s2_and_efficiency(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
