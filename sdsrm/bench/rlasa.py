@@ -8,7 +8,8 @@ Protocol (that of the authors' released scripts):
 * RMSE per demo ``sqrt(mean_l |c_demo_l - c_repro_l|^2)``, time-indexed, in goal-tangent
   coordinates ``manifold.log_coords(goal, x)``; SPD errors are divided by 100;
 * TT = wall time of ``method.fit`` (pre-processing + fitting), BLAS pinned to one thread,
-  after one untimed warm-up fit per method (imports, caches);
+  after one untimed warm-up fit per method and process (imports, caches; not for methods whose
+  fit takes minutes, :attr:`Method.warm_up`);
 * convergence: a *long* rollout of ``long_factor`` (default 5) times the demo length from each
   demo's first point; a demo counts as converged at 10 % (5 %) when the distance to the goal at
   the end of the long rollout is below 10 % (5 %) of the initial distance. The same test at the
@@ -622,7 +623,7 @@ def format_table(
     lines.append(
         "RMSE: goal-tangent coordinates, time-indexed, mean±std over all demos (SPD / 100). "
         f"{_tt_note(tt_repeat)}, BLAS pinned to 1 thread (threadpoolctl), "
-        "after one untimed warm-up fit. conv10/conv5: final distance to the goal after a rollout of "
+        "after one untimed warm-up fit (none for E-FLOW). conv10/conv5: final distance to the goal after a rollout of "
         "5x the demo length below 10 %/5 % of the initial distance; conv10@L: the same at the demo "
         "length. Paper: Table 3 of Saveriano et al. 2023 (published, MATLAB, other machine). "
         f"{_second_protocol_note(n_perturbed, perturb_distance)}"
@@ -691,7 +692,7 @@ def format_markdown(
         "",
         f"{n_mot} motions x 4 demos per manifold, K = 10. RMSE: time-indexed, in goal-tangent "
         f"coordinates, mean ± std over all demos (SPD errors / 100). {_tt_note(tt_repeat)}, "
-        "after one untimed warm-up fit; the CPU-time column is the process time of the same fit "
+        "after one untimed warm-up fit (none for E-FLOW); the CPU-time column is the process time of the same fit "
         "(less affected by other load on the machine). Convergence: distance to the goal at the end of "
         "a rollout of 5x the demo length below 10 % / 5 % of the initial distance; the last column "
         "applies the 10 % test at the demo length. Paper columns: published Table 3 of Saveriano, "
