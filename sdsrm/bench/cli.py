@@ -14,6 +14,9 @@ Examples
 
     sdsrm-bench rlasa --manifold both --json results.json --plots figures/
     sdsrm-bench rlasa --manifold uq --motions Angle CShape --methods SDS-RM R-GMM
+    sdsrm-bench rlasa --jobs 2                                   # motions in 2 local processes
+    sdsrm-bench rlasa --backend dask --scheduler tcp://host:8786 # on an existing Dask cluster
+    sdsrm-bench rlasa --manifold uq --methods E-FLOW --motions Angle   # slow, needs torch
     sdsrm-bench efficiency --plots figures/
     sdsrm-bench s2 --plots figures/
 """
@@ -172,7 +175,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=0.1,
         help="tangent distance of the perturbed starts from a demo's first point, in RMSE units (default 0.1)",
     )
-    p.add_argument("--jobs", type=int, default=1, help="motions fitted in parallel (joblib; -1: all cores; default 1)")
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="motions fitted in parallel (joblib; -1: all cores or all Dask workers; default 1, with dask -1)",
+    )
     p.add_argument(
         "--backend",
         choices=["loky", "dask"],
@@ -258,12 +266,15 @@ def cmd_rlasa(args: argparse.Namespace) -> int:
         method_kwargs.setdefault("SDS-RM", {}).update(kw)
     if args.backend == "dask" and not args.scheduler:
         raise SystemExit("sdsrm-bench: error: --backend dask needs --scheduler ADDRESS (a running Dask scheduler)")
+    if args.jobs is None:
+        args.jobs = -1 if args.backend == "dask" else 1
     machine_start = machine_description()
     print(f"sdsrm-bench rlasa on {machine_start}")
     print("BLAS/OpenMP thread pools pinned to 1 thread (threadpoolctl) for every method while timing.")
     if args.jobs != 1 or args.backend == "dask":
         where = f"Dask cluster {args.scheduler}" if args.backend == "dask" else "local worker processes"
-        print(f"Motions run in parallel: {args.jobs} jobs on {where}; each job times its own fits.")
+        count = "all workers' threads" if args.jobs == -1 and args.backend == "dask" else f"{args.jobs} jobs"
+        print(f"Motions run in parallel: {count} on {where}; each job times its own fits.")
     for name, options in method_kwargs.items():
         print(f"{name} options: {options}")
     sys.stdout.flush()
