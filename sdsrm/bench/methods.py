@@ -456,10 +456,14 @@ class EFlow(Method):
 
     @classmethod
     def available(cls) -> tuple[bool, str]:
-        try:
-            import torch  # noqa: F401
-        except ImportError as exc:
-            return False, f"E-FLOW needs PyTorch: pip install 'sdsrm[eflow]' (the CPU build, torch==2.13.0) ({exc})"
+        import importlib.util
+
+        try:  # find, not import: importing torch takes seconds
+            found = importlib.util.find_spec("torch") is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
+            return False, "E-FLOW needs PyTorch: pip install 'sdsrm[eflow]' (the CPU build, torch==2.13.0)"
         return True, ""
 
     def __init__(

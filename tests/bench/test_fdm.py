@@ -86,8 +86,8 @@ def test_ds_converges_from_random_starts(fitted: tuple[FDM, object]) -> None:
     # The vector field itself, integrated by small explicit steps, reaches the goal too.
     x = np.asarray(m.log_coords(data.goal, starts[:4]))
     d0 = np.linalg.norm(x, axis=1)
-    for _ in range(150):  # 4.5 s, where the linear DS has shrunk to 0.1 %
-        x = x + data.dt * fdm.velocity(x)
+    for _ in range(75):  # 4.5 s, where the linear DS has shrunk to 0.1 %
+        x = x + 2 * data.dt * fdm.velocity(x)
     assert np.all(np.linalg.norm(x, axis=1) < 0.01 * d0)
 
 

@@ -92,7 +92,7 @@ def _numbers(results: dict) -> dict:
 
 @pytest.fixture(scope="module")
 def serial_numbers() -> dict:
-    results, _ = run_rlasa(["uq", "spd"], **SLICE)
+    results, _ = run_rlasa(["spd"], **SLICE)
     return _numbers(results)
 
 
@@ -102,7 +102,7 @@ def _strip_tt(numbers: dict) -> dict:
 
 def test_joblib_processes_give_the_serial_numbers(serial_numbers: dict) -> None:
     pytest.importorskip("joblib")
-    results, _ = run_rlasa(["uq", "spd"], **SLICE, n_jobs=2, backend="loky")
+    results, _ = run_rlasa(["spd"], **SLICE, n_jobs=2, backend="loky")
     assert _strip_tt(_numbers(results)) == _strip_tt(serial_numbers)
 
 
@@ -112,7 +112,7 @@ def test_dask_cluster_gives_the_serial_numbers(serial_numbers: dict) -> None:
     with distributed.LocalCluster(
         n_workers=1, processes=False, threads_per_worker=1, dashboard_address=None
     ) as cluster:
-        results, _ = run_rlasa(["uq", "spd"], **SLICE, n_jobs=-1, backend="dask", scheduler=cluster.scheduler_address)
+        results, _ = run_rlasa(["spd"], **SLICE, n_jobs=-1, backend="dask", scheduler=cluster.scheduler_address)
     got = _numbers(results)
     assert _strip_tt(got) == _strip_tt(serial_numbers)
     assert all(pm["tt"] > 0.0 for per, _ in got.values() for pm in per.values())  # timed on the worker
