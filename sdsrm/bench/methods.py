@@ -29,12 +29,17 @@ Methods
     The quaternion ``CartesianDMP`` of ``movement-primitives`` (Ude et al. 2014), learnt from the
     mean demonstration (a DMP learns one demonstration, like FDM in the paper) and started from
     each demo's own first point.
-
 ``FDM``
     Fast diffeomorphic matching (Perrin & Schlehuber-Caissier 2016, :mod:`sdsrm.bench.fdm`)
     in the goal tangent space: 250 locally weighted translations bend the straight line from
     the mean demonstration's start to the goal onto the mean demonstration; the DS is the
     pullback of ``dz/dt = -k z``, started from any point through the inverse map.
+``E-FLOW`` (optional, PyTorch; only when named)
+    Euclideanizing flows (Rana et al. 2020, :mod:`sdsrm.bench.eflow`): a coupling-layer flow
+    to a space where the DS is linear, trained by matching velocities.
+
+SDS-RM and the Euclidean baselines also take ``rollout`` (:data:`ROLLOUTS`): the paper's eq. 11
+or the released scripts' open loop instead of the stateful reproduction.
 """
 
 from __future__ import annotations
@@ -50,9 +55,8 @@ from ..manifolds import SPD, Euclidean, Manifold, UnitQuaternion
 
 Array = NDArray[np.float64]
 
-#: Methods of the paper's Table 3 that this benchmark leaves out, with the reason.
-NOT_IMPLEMENTED: dict[str, str] = {
-}
+#: Methods of the paper's Table 3 that this benchmark leaves out, with the reason (none now).
+NOT_IMPLEMENTED: dict[str, str] = {}
 
 
 def _check_demos(demos: Sequence[ArrayLike], manifold: Manifold) -> list[Array]:
