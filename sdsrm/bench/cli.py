@@ -5,6 +5,7 @@ Subcommands
 ``rlasa``       the Riemannian LASA benchmark (paper, Table 3 and Fig. 6)
 ``efficiency``  train on 101-sample demos, reproduce the 1000-sample ones (paper, Fig. 8)
 ``s2``          tangent space at the goal vs one fixed tangent space on S^2 (paper, 5.4, Fig. 5)
+``rollouts``    SDS-RM and the Euclidean baselines under each reproduction rule (Table 3's gap)
 ``perf``        timing of the core (delegated to :mod:`sdsrm.bench.perf`)
 
 Examples
@@ -13,6 +14,9 @@ Examples
 
     sdsrm-bench rlasa --manifold both --json results.json --plots figures/
     sdsrm-bench rlasa --manifold uq --motions Angle CShape --methods SDS-RM R-GMM
+    sdsrm-bench rlasa --jobs 2                                   # motions in 2 local processes
+    sdsrm-bench rlasa --backend dask --scheduler tcp://host:8786 # on an existing Dask cluster
+    sdsrm-bench rlasa --manifold uq --methods E-FLOW --motions Angle   # slow, needs torch
     sdsrm-bench efficiency --plots figures/
     sdsrm-bench s2 --plots figures/
 """
@@ -82,6 +86,23 @@ def _parse_kw(items: Sequence[str] | None) -> dict[str, Any]:
     return out
 
 
+def _parse_method_kw(items: Sequence[str] | None) -> dict[str, dict[str, Any]]:
+    """``["FDM:n_kernels=100"]`` -> ``{"FDM": {"n_kernels": 100}}`` (method names resolved)."""
+    from .methods import resolve_method
+
+    out: dict[str, dict[str, Any]] = {}
+    for item in items or []:
+        name, sep, kv = item.partition(":")
+        if not sep:
+            raise SystemExit(f"sdsrm-bench: error: expected METHOD:KEY=VALUE, got {item!r}")
+        try:
+            method = resolve_method(name).name
+        except ValueError as exc:
+            raise SystemExit(f"sdsrm-bench: error: {exc}") from None
+        out.setdefault(method, {}).update(_parse_kw([kv]))
+    return out
+
+
 def _check_motions(motions: Sequence[str] | None) -> list[str] | None:
     if not motions:
         return None
@@ -121,7 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .methods import METHODS
 
     parser = argparse.ArgumentParser(prog="sdsrm-bench", description="Benchmarks of SDS-RM (Saveriano et al. 2023).")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{rlasa,efficiency,s2,perf}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{rlasa,efficiency,s2,rollouts,perf}")
 
     p = sub.add_parser("rlasa", help="Riemannian LASA benchmark (Table 3, Fig. 6)")
     p.add_argument("--manifold", choices=sorted(RLASA_MANIFOLDS), default="both")
@@ -139,6 +160,34 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="extra keyword arguments of sdsrm.SDSRM for the SDS-RM method, e.g. gain=1.0 reg=1e-6",
     )
+    p.add_argument(
+        "--method-kw",
+        nargs="+",
+        metavar="METHOD:KEY=VALUE",
+        help="extra keyword arguments of any method, e.g. DS+Normalize:rollout=stateless FDM:n_kernels=100",
+    )
+    p.add_argument(
+        "--n-perturbed", type=int, default=10, help="perturbed starts per motion for the second protocol (default 10; 0: none)"
+    )
+    p.add_argument(
+        "--perturb-distance",
+        type=float,
+        default=0.1,
+        help="tangent distance of the perturbed starts from a demo's first point, in RMSE units (default 0.1)",
+    )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="motions fitted in parallel (joblib; -1: all cores or all Dask workers; default 1, with dask -1)",
+    )
+    p.add_argument(
+        "--backend",
+        choices=["loky", "dask"],
+        default="loky",
+        help="loky: local worker processes; dask: an existing Dask cluster at --scheduler (default loky)",
+    )
+    p.add_argument("--scheduler", metavar="ADDRESS", help="address of a running Dask scheduler, e.g. tcp://host:8786")
     _add_common(p)
 
     p = sub.add_parser("efficiency", help="data efficiency: train on 101 samples, reproduce 1000 (Fig. 8)")
@@ -153,6 +202,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--span", type=float, default=120.0, help="latitude span of the N in degrees (default 120)")
     p.add_argument("--n-demos", type=int, default=7, help="demos of the N, 1 to 7 (default 7)")
     p.add_argument("--json", metavar="FILE", help="write the results as JSON")
+    p.add_argument("--markdown", metavar="FILE", help="append the table as a Markdown section to FILE")
+    _add_common(p)
+
+    p = sub.add_parser("rollouts", help="SDS-RM and the Euclidean baselines under each reproduction rule")
+    p.add_argument("--manifold", choices=sorted(RLASA_MANIFOLDS), default="both")
+    p.add_argument("--motions", nargs="+", metavar="NAME", help="LASA motions (default: the 26 of the paper)")
+    p.add_argument("--jobs", type=int, default=1, help="motions fitted in parallel (joblib; default 1)")
     p.add_argument("--markdown", metavar="FILE", help="append the table as a Markdown section to FILE")
     _add_common(p)
 
@@ -173,7 +229,8 @@ _MD_HEADER = (
     "# Benchmark results\n\n"
     "Measured by `sdsrm-bench` (the numbers below are its output, not hand-written). The first "
     "section is written by `sdsrm-bench rlasa --markdown`, the others are appended by "
-    "`sdsrm-bench s2 --markdown` and `sdsrm-bench efficiency --markdown` (run them in this order).\n\n"
+    "`sdsrm-bench s2 --markdown`, `sdsrm-bench efficiency --markdown` and "
+    "`sdsrm-bench rollouts --markdown` (run them in this order).\n\n"
 )
 
 
@@ -204,24 +261,44 @@ def cmd_rlasa(args: argparse.Namespace) -> int:
     motions = _check_motions(args.motions)
     methods = _check_methods(args.methods)
     kw = _parse_kw(args.sdsrm_kw)
+    method_kwargs = _parse_method_kw(args.method_kw)
+    if kw:
+        method_kwargs.setdefault("SDS-RM", {}).update(kw)
+    if args.backend == "dask" and not args.scheduler:
+        raise SystemExit("sdsrm-bench: error: --backend dask needs --scheduler ADDRESS (a running Dask scheduler)")
+    if args.jobs is None:
+        args.jobs = -1 if args.backend == "dask" else 1
     machine_start = machine_description()
     print(f"sdsrm-bench rlasa on {machine_start}")
     print("BLAS/OpenMP thread pools pinned to 1 thread (threadpoolctl) for every method while timing.")
-    if kw:
-        print(f"SDS-RM options: {kw}")
+    if args.jobs != 1 or args.backend == "dask":
+        where = f"Dask cluster {args.scheduler}" if args.backend == "dask" else "local worker processes"
+        count = "all workers' threads" if args.jobs == -1 and args.backend == "dask" else f"{args.jobs} jobs"
+        print(f"Motions run in parallel: {count} on {where}; each job times its own fits.")
+    for name, options in method_kwargs.items():
+        print(f"{name} options: {options}")
     sys.stdout.flush()
-    results, notes = run_rlasa(
-        manifolds,
-        motions,
-        methods,
-        n_components=args.n_components,
-        seed=args.seed,
-        long_factor=args.long_factor,
-        tt_repeat=args.tt_repeat,
-        progress=not args.no_progress,
-        method_kwargs={"SDS-RM": kw} if kw else None,
-    )
-    print(format_table(results, notes, tt_repeat=args.tt_repeat))
+    try:
+        results, notes = run_rlasa(
+            manifolds,
+            motions,
+            methods,
+            n_components=args.n_components,
+            seed=args.seed,
+            long_factor=args.long_factor,
+            tt_repeat=args.tt_repeat,
+            progress=not args.no_progress,
+            method_kwargs=method_kwargs or None,
+            n_perturbed=args.n_perturbed,
+            perturb_distance=args.perturb_distance,
+            n_jobs=args.jobs,
+            backend=args.backend,
+            scheduler=args.scheduler,
+        )
+    except RuntimeError as exc:
+        raise SystemExit(f"sdsrm-bench: error: {exc}") from None
+    protocol = dict(n_perturbed=args.n_perturbed, perturb_distance=args.perturb_distance)
+    print(format_table(results, notes, tt_repeat=args.tt_repeat, **protocol))
     summary = summarise(results)
     for man, by_method in results.items():
         for name, by_motion in by_method.items():
@@ -248,7 +325,8 @@ def cmd_rlasa(args: argparse.Namespace) -> int:
                 command=_command_line(args.argv),
                 machine=f"{machine_start} at the start, {_load()} at the end",
                 tt_repeat=args.tt_repeat,
-                settings=sdsrm_settings(n_components=args.n_components, seed=args.seed, **kw),
+                settings=sdsrm_settings(n_components=args.n_components, seed=args.seed, **method_kwargs.get("SDS-RM", {})),
+                **protocol,
             )
         )
         print(f"wrote {path}")
@@ -370,6 +448,24 @@ def cmd_s2(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_rollouts(args: argparse.Namespace) -> int:
+    """Run SDS-RM and the Euclidean baselines under each reproduction rule."""
+    from .experiments import format_rollouts, run_rollouts
+
+    motions = _check_motions(args.motions)
+    print(f"sdsrm-bench rollouts on {machine_description()}")
+    sys.stdout.flush()
+    res = run_rollouts(
+        RLASA_MANIFOLDS[args.manifold], motions, n_components=args.n_components, seed=args.seed,
+        progress=not args.no_progress, n_jobs=args.jobs,
+    )
+    text = format_rollouts(res)
+    print(text)
+    if args.markdown:
+        _append_markdown(args.markdown, "## The reproduction rule and the Euclidean baselines", args.argv, text)
+    return 0
+
+
 def cmd_perf(args: argparse.Namespace) -> int:
     """Delegate to :func:`sdsrm.bench.perf.run`."""
     missing = getattr(args, "perf_missing", None)
@@ -382,7 +478,7 @@ def cmd_perf(args: argparse.Namespace) -> int:
     return int(rc) if isinstance(rc, int) else 0
 
 
-COMMANDS = {"rlasa": cmd_rlasa, "efficiency": cmd_efficiency, "s2": cmd_s2, "perf": cmd_perf}
+COMMANDS = {"rlasa": cmd_rlasa, "efficiency": cmd_efficiency, "s2": cmd_s2, "rollouts": cmd_rollouts, "perf": cmd_perf}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -45,17 +45,21 @@ def test_json_schema(slice_results: tuple[dict, list[str]]) -> None:
     results, _ = slice_results
     s = json.loads(json.dumps(summarise(results)))
     assert set(s) == {"uq", "spd"}
-    keys = {"rmse_mean", "rmse_std", "tt_mean", "tt_std", "conv_10", "conv_5", "per_motion"}
+    keys = {"rmse_mean", "rmse_std", "tt_mean", "tt_std", "conv_10", "conv_5", "dtwd_mean", "dtwd_std", "perturbed", "per_motion"}
     for man in s.values():
         assert set(man) == {"SDS-RM", "R-GMM"}
         for entry in man.values():
             assert set(entry) == keys
-            for k in keys - {"per_motion"}:
+            for k in keys - {"per_motion", "perturbed"}:
                 assert isinstance(entry[k], float)
+            assert set(entry["perturbed"]) == {"rmse_mean", "dtwd_mean", "conv_5"}
+            assert all(np.isfinite(v) for v in entry["perturbed"].values())
+            assert 0.0 < entry["dtwd_mean"] <= entry["rmse_mean"]
             assert set(entry["per_motion"]) == set(MOTIONS)
             for pm in entry["per_motion"].values():
-                assert set(pm) == {"rmse", "tt"}
+                assert set(pm) == {"rmse", "dtwd", "tt"}
                 assert len(pm["rmse"]) == 4 and all(isinstance(e, float) for e in pm["rmse"])
+                assert len(pm["dtwd"]) == 4
                 assert pm["tt"] > 0.0
 
 
@@ -77,9 +81,9 @@ def test_rmse() -> None:
 
 
 def test_method_registry() -> None:
-    assert list(METHODS) == ["SDS-RM", "DS+Normalize", "DS+Cholesky", "R-GMM", "DMP"]
-    assert method_names("uq") == ["SDS-RM", "DS+Normalize", "R-GMM", "DMP"]
-    assert method_names("spd") == ["SDS-RM", "DS+Cholesky", "R-GMM"]
+    assert list(METHODS) == ["SDS-RM", "DS+Normalize", "DS+Cholesky", "R-GMM", "FDM", "DMP", "E-FLOW"]
+    assert method_names("uq") == ["SDS-RM", "DS+Normalize", "R-GMM", "FDM", "DMP", "E-FLOW"]
+    assert method_names("spd") == ["SDS-RM", "DS+Cholesky", "R-GMM", "FDM", "E-FLOW"]
     assert resolve_method("sds-rm").name == "SDS-RM"
     with pytest.raises(ValueError, match="unknown method 'FLOW'; valid: SDS-RM"):
         resolve_method("FLOW")
@@ -136,6 +140,10 @@ def test_cli_errors() -> None:
         main(["rlasa", "--motions", "Foo"])
     with pytest.raises(SystemExit, match="unknown method"):
         main(["rlasa", "--methods", "Bar"])
+    with pytest.raises(SystemExit, match="--backend dask needs --scheduler ADDRESS"):
+        main(["rlasa", "--backend", "dask"])
+    with pytest.raises(SystemExit, match="expected METHOD:KEY=VALUE"):
+        main(["rlasa", "--method-kw", "n_kernels=3"])
 
 
 def test_cli_s2_and_efficiency(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -158,7 +166,7 @@ def test_cli_markdown(tmp_path: Path) -> None:
     text = md.read_text()
     assert text.startswith("# Benchmark results")
     assert "sdsrm-bench rlasa --manifold spd --methods SDS-RM --motions Angle" in text
-    assert "| spd | SDS-RM |" in text and "| spd | FDM | not run | 0.042 ± 0.029 |" in text
+    assert "| spd | SDS-RM |" in text and "| spd | FDM | not selected | 0.042 ± 0.029 |" in text
     assert main(["efficiency", *args]) == 0
     assert "## Data efficiency" in md.read_text()
 
@@ -168,7 +176,7 @@ def test_perf_subcommand_is_registered() -> None:
 
     parser = build_parser()
     sub = next(a for a in parser._actions if a.dest == "command")
-    assert set(sub.choices) == {"rlasa", "efficiency", "s2", "perf"}  # type: ignore[union-attr]
+    assert set(sub.choices) == {"rlasa", "efficiency", "s2", "rollouts", "perf"}  # type: ignore[union-attr]
 
 
 def test_perf_runs_and_reports_what_it_measured(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
