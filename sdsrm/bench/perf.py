@@ -24,7 +24,7 @@ from ..example import demo_orientations
 from ..manifolds import UnitQuaternion
 from ..model import SDSRM
 
-#: The issue's targets, printed beside the measurements.
+#: The project's speed targets, printed beside the measurements.
 TARGETS_MS = {"fit_101": 20.0, "fit_1000": 100.0, "velocity": 0.030, "rollout_1000": 30.0}
 #: The paper's reported training time on the Riemannian LASA UQ data (Table 3).
 PAPER_FIT_S = 0.755
