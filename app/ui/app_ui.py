@@ -98,7 +98,7 @@ class AppUI:
             self.report_md = gui.add_markdown("*No skill trained yet.*")
             with gui.add_folder("Saved skills", expand_by_default=False):
                 self.skill_dd = gui.add_dropdown("Skill", options=["(none)"], initial_value="(none)")
-                self.skill_name = gui.add_text("Name", initial_value="",
+                self.skill_name = gui.add_text("Skill name", initial_value="",
                                                hint="The name for Save as and Rename")
                 self.skill_buttons = gui.add_button_group("Action", options=self._SKILL_ACTIONS)
             self.start_dd = gui.add_dropdown("Start from", options=s.start_options(), initial_value=s.start_choice)
@@ -115,7 +115,7 @@ class AppUI:
                                              hint="Start recording, then drag the handle at the hand")
             self.btn_stop = gui.add_button("Stop", icon=viser.Icon.PLAYER_STOP, hint="Stop recording or playback")
             self.demo_dd = gui.add_dropdown("Demo", options=["(none)"], initial_value="(none)")
-            self.demo_name = gui.add_text("Name", initial_value="")
+            self.demo_name = gui.add_text("Demo name", initial_value="")
             self.btn_rename = gui.add_button("Rename")
             self.btn_hide = gui.add_button("Hide / show")
             self.btn_delete = gui.add_button("Delete", color="red")

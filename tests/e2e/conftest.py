@@ -7,7 +7,7 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
-from harness import AppProcess, sync_api
+from harness import ACTION_S, AppProcess, sync_api
 
 from app.screenshot import CHROMIUM, CHROMIUM_ARGS
 
@@ -33,3 +33,19 @@ def browser() -> Iterator[Any]:
         b = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         yield b
         b.close()
+
+
+@pytest.fixture()
+def open_page(browser: Any) -> Iterator[Any]:
+    """``open_page(viewport)``: a new tab with bounded actions, closed after the test whatever happens."""
+    pages: list[Any] = []
+
+    def open_one(viewport: dict[str, int]) -> Any:
+        page = browser.new_page(viewport=viewport)
+        page.set_default_timeout(ACTION_S * 1000.0)
+        pages.append(page)
+        return page
+
+    yield open_one
+    for page in pages:
+        page.close()

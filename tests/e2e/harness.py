@@ -38,6 +38,8 @@ CANVAS_DRAWN_S = 90.0
 TRAINED_S = 90.0
 ROBOT_MOVES_S = 90.0
 UI_REACTION_S = 45.0
+#: Bound on one click or fill: a page busy with software WebGL can take long to respond.
+ACTION_S = 90.0
 
 
 def _app_command() -> list[str]:

@@ -35,8 +35,8 @@ from harness import (  # noqa: E402 - after the skips, which explain a missing b
 SMALL = {"width": 800, "height": 520}  # the panel still shows Train and Play
 
 
-def _open(browser, app, errors: list[str]):
-    page = browser.new_page(viewport=SMALL)
+def _open(open_page, app, errors: list[str]):
+    page = open_page(SMALL)
     page.on("pageerror", lambda e: errors.append(str(e)))
     page.goto(app.url)
     app.waits.locator("the Train button", page.get_by_role("button", name="Train"), PAGE_READY_S)
@@ -60,9 +60,9 @@ def _hand(app) -> np.ndarray:
     return np.array(app.status()["hand_position"])
 
 
-def test_load_train_play(app, browser, tmp_path):
+def test_load_train_play(app, open_page, tmp_path):
     errors: list[str] = []
-    page = _open(browser, app, errors)
+    page = _open(open_page, app, errors)
     app.waits.locator("the status line", page.get_by_text("Status:").first, UI_REACTION_S)
 
     # The robot is drawn: the canvas is not one flat colour once the meshes arrive.
@@ -96,12 +96,11 @@ def test_load_train_play(app, browser, tmp_path):
     app.waits.locator("the mode to show idle", page.get_by_text("Mode: idle").first, UI_REACTION_S)
     assert app.status()["mode"] == "idle"
     assert not errors, errors
-    page.close()
 
 
-def test_two_tabs_and_bad_train(app, browser):
+def test_two_tabs_and_bad_train(app, open_page):
     errors: list[str] = []
-    first, second = (_open(browser, app, errors) for _ in range(2))
+    first, second = (_open(open_page, app, errors) for _ in range(2))
     app.waits.until("two tabs to be connected", lambda: app.status()["clients"] >= 2, UI_REACTION_S)
     names = ["stack 1", "stack 2", "stack 3"]
 
@@ -126,29 +125,28 @@ def test_two_tabs_and_bad_train(app, browser):
     st = app.status()
     assert st["demos"] == 3 and st["visible_demos"] == 3
     assert not errors, errors
-    for p in (first, second):
-        p.close()
 
 
 SCRIPT_NAME = '<img src=x onerror=pwned=1><iframe srcdoc="<script>parent.pwned=2</script>">'
+SHOWN = "<img src=x onerror=pwned=1>"
 
 
-def test_a_script_name_stays_text(app, browser):
-    """A demo renamed to markup is shown as its text in another tab, and nothing in it runs."""
+def test_a_script_name_stays_text(app, open_page):
+    """A demo renamed to markup is shown as its text, now and in a tab opened later, and nothing in it runs."""
     errors: list[str] = []
-    first, second = (_open(browser, app, errors) for _ in range(2))
-    _choose(first, app, "Demo", "stack 1")
-    _text_field(first, "Name").fill(SCRIPT_NAME)
-    first.get_by_role("button", name="Rename").click()
-    app.waits.locator("the new name, as text, in the other tab",
-                      second.get_by_text("<img src=x onerror=pwned=1>", exact=False).first, UI_REACTION_S)
-    for page in (first, second):
-        assert page.evaluate("window.pwned") is None
-        assert page.locator("iframe[srcdoc]").count() == 0 and page.locator("img[src=x]").count() == 0
-    _choose(second, app, "Demo", SCRIPT_NAME)  # rename it back
-    _text_field(second, "Name").fill("stack 1")
-    second.get_by_role("button", name="Rename").click()
-    app.waits.locator("the old name back", first.get_by_text("Renamed").first, UI_REACTION_S)
+    page = _open(open_page, app, errors)
+    _choose(page, app, "Demo", "stack 1")
+    _text_field(page, "Demo name").fill(SCRIPT_NAME)
+    page.get_by_role("button", name="Rename").click()
+    app.waits.locator("the new name, as text", page.get_by_text(SHOWN, exact=False).first, UI_REACTION_S)
+    page.close()
+    later = _open(open_page, app, errors)  # the stored name arrives with the state of a new tab
+    app.waits.locator("the stored name, as text, in a new tab", later.get_by_text(SHOWN, exact=False).first,
+                      UI_REACTION_S)
+    assert later.evaluate("window.pwned") is None
+    assert later.locator("iframe[srcdoc]").count() == 0 and later.locator("img[src=x]").count() == 0
+    _choose(later, app, "Demo", SCRIPT_NAME)  # rename it back
+    _text_field(later, "Demo name").fill("stack 1")
+    later.get_by_role("button", name="Rename").click()
+    app.waits.locator("the old name back", later.get_by_text("Renamed").first, UI_REACTION_S)
     assert not errors, errors
-    for p in (first, second):
-        p.close()
