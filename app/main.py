@@ -97,6 +97,8 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
     from app.ui import AppUI
 
     the_task = get_task(task)
+    origins_wanted = list(allow_origins)
+    allowed_origins(host, port, origins_wanted)  # a malformed --allow-origin fails before anything is written
     store = DemoStore(data)
     seeded = False
     if seed_defaults and store.is_empty():
@@ -118,8 +120,6 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
     else:
         session.notify("info", f"Loaded {len(session.demos)} demo(s) from {store.folder}{then}"
                                + (": press Play" if skill is not None else ""))
-    origins_wanted = list(allow_origins)
-    allowed_origins(host, port, origins_wanted)  # a malformed --allow-origin fails before the server starts
     if not is_loopback_host(host):
         print(f"WARNING: sdsrm-app listens on {host}: everyone who can reach this address can drive the "
               "robot, read every demo and delete them. Use --host 127.0.0.1 unless you mean it.",

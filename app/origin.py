@@ -26,6 +26,7 @@ instead of running unguarded (and ``tests/app/test_security.py`` fails).
 
 from __future__ import annotations
 
+import asyncio
 import ipaddress
 import socket
 import sys
@@ -158,6 +159,4 @@ def install_origin_guard(server: Any, allowed: frozenset[str], *, log: Any = Non
     loop = getattr(ws, "_background_event_loop", None)
     for connection in list(live.values()):
         if not origin_allowed(origin_of(connection), allowed) and loop is not None:
-            import asyncio
-
             asyncio.run_coroutine_threadsafe(connection.close(REFUSED_CLOSE_CODE, "origin not allowed"), loop)

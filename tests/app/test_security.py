@@ -57,7 +57,7 @@ def test_own_origin_gets_the_state(app, origin):
     assert len(msg) > 0
 
 
-def test_origin_rules():
+def test_origin_rules(tmp_path):
     allowed = allowed_origins("127.0.0.1", 8080, ["https://robots.example.org"])
     assert origin_allowed("http://127.0.0.1:8080", allowed)
     assert origin_allowed("http://[::1]:8080", allowed)
@@ -70,7 +70,8 @@ def test_origin_rules():
     with pytest.raises(ValueError, match="not an origin"):
         normalise_origin("robots.example.org")
     with pytest.raises(ValueError, match="not an origin"):
-        build_app("unused", port=free_port(), allow_origins=["ftp://x"])
+        build_app(tmp_path / "data", port=free_port(), allow_origins=["ftp://x"])
+    assert not (tmp_path / "data").exists()  # refused before anything was written
 
 
 def test_wildcard_host_warns(tmp_path, capsys):
