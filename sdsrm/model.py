@@ -39,11 +39,12 @@ same skill. Saved files (:meth:`SDSRM.save`) are written atomically and checked 
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import json
 import math
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Literal
 
@@ -128,6 +129,21 @@ def _near_antipode(ref: Array, x: Array) -> Array:
     dot = np.einsum("...i,...i->...", x, ref)
     norms = np.sqrt(np.einsum("...i,...i->...", x, x) * np.einsum("...i,...i->...", ref, ref))
     return dot < _ANTIPODE_COS * norms
+
+
+@contextlib.contextmanager
+def unchanged_on_failure(obj: object) -> Iterator[None]:
+    """Run a block that updates ``obj``; if it raises, put every attribute of ``obj`` back.
+
+    A failed ``fit`` leaves a model as it was (fitted or not), never half updated.
+    """
+    saved = dict(vars(obj))
+    try:
+        yield
+    except BaseException:
+        vars(obj).clear()
+        vars(obj).update(saved)
+        raise
 
 
 class NotFittedError(ValueError):
@@ -313,14 +329,8 @@ class SDSRM:
             A bad ``dt`` or ``goal`` (naming it), more Gaussians than samples, or a fit that
             is not finite for any regulariser.
         """
-        saved = dict(self.__dict__)
-        try:
+        with unchanged_on_failure(self):
             return self._fit(demos, dt, goal)
-        except BaseException:
-            # A failed fit leaves the model as it was (fitted or not), never half updated.
-            self.__dict__.clear()
-            self.__dict__.update(saved)
-            raise
 
     def _fit(self, demos: Iterable[ArrayLike], dt: float, goal: ArrayLike | None) -> SDSRM:
         start = time.perf_counter()

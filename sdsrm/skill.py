@@ -36,7 +36,18 @@ from numpy.typing import ArrayLike
 from .fileio import ModelFileError, atomic_write_bytes, npz_bytes, read_npz
 from .manifolds import SPD, Euclidean, UnitQuaternion, quat_conjugate, quat_log, quat_multiply
 from .manifolds.base import Array
-from .model import FORMAT_VERSION, SDSRM, NotFittedError, Reproduction, _array_entry, _config_entry, _describe, _field, _point_entry
+from .model import (
+    FORMAT_VERSION,
+    SDSRM,
+    NotFittedError,
+    Reproduction,
+    _array_entry,
+    _config_entry,
+    _describe,
+    _field,
+    _point_entry,
+    unchanged_on_failure,
+)
 from .preprocess import DemoError, consistent_quaternions, positive_number, real_number, resample, validate_demos, whole_number
 from .stiffness import stiffness_from_demos
 
@@ -179,14 +190,8 @@ class PoseSkill:
         ValueError
             A bad ``dt``.
         """
-        saved = dict(self.__dict__)
-        try:
+        with unchanged_on_failure(self):
             return self._fit(positions, orientations, dt)
-        except BaseException:
-            # A failed fit leaves the skill as it was (fitted or not), never half updated.
-            self.__dict__.clear()
-            self.__dict__.update(saved)
-            raise
 
     def _fit(self, positions: Iterable[ArrayLike], orientations: Iterable[ArrayLike], dt: float) -> PoseSkill:
         t0 = time.perf_counter()
