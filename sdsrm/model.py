@@ -146,6 +146,17 @@ def unchanged_on_failure(obj: object) -> Iterator[None]:
         raise
 
 
+@contextlib.contextmanager
+def model_file_errors(source: str) -> Iterator[None]:
+    """Turn what a malformed file makes the loading code raise into :class:`ModelFileError`."""
+    try:
+        yield
+    except ModelFileError:
+        raise
+    except (ValueError, TypeError, KeyError, np.linalg.LinAlgError) as exc:
+        raise ModelFileError(f"{source}: {_describe(exc)}") from None
+
+
 class NotFittedError(ValueError):
     """A method that needs a fitted model was called before :meth:`SDSRM.fit`."""
 
@@ -901,12 +912,8 @@ class SDSRM:
     def from_arrays(cls, data: dict[str, Array], source: str = "arrays", prefix: str = "") -> SDSRM:
         """Rebuild a model from the arrays of :meth:`save` (keys optionally prefixed), checking
         everything; :class:`ModelFileError` naming ``source`` and the problem (see :meth:`load`)."""
-        try:
+        with model_file_errors(source):
             return cls._from_arrays(data, prefix)
-        except ModelFileError:
-            raise
-        except (ValueError, TypeError, KeyError, np.linalg.LinAlgError) as exc:
-            raise ModelFileError(f"{source}: {_describe(exc)}") from None
 
     @classmethod
     def _from_arrays(cls, data: dict[str, Array], prefix: str) -> SDSRM:

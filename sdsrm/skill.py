@@ -33,7 +33,7 @@ from typing import TypeVar
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .fileio import ModelFileError, atomic_write_bytes, npz_bytes, read_npz
+from .fileio import atomic_write_bytes, npz_bytes, read_npz
 from .manifolds import SPD, Euclidean, UnitQuaternion, quat_conjugate, quat_log, quat_multiply
 from .manifolds.base import Array
 from .model import (
@@ -43,9 +43,9 @@ from .model import (
     Reproduction,
     _array_entry,
     _config_entry,
-    _describe,
     _field,
     _point_entry,
+    model_file_errors,
     unchanged_on_failure,
 )
 from .preprocess import DemoError, consistent_quaternions, positive_number, real_number, resample, validate_demos, whole_number
@@ -378,12 +378,8 @@ class PoseSkill:
         """
         source = str(path)
         files = read_npz(path)
-        try:
+        with model_file_errors(source):
             return cls._from_files(files, source)
-        except ModelFileError:
-            raise
-        except (ValueError, TypeError, KeyError, np.linalg.LinAlgError) as exc:
-            raise ModelFileError(f"{source}: {_describe(exc)}") from None
 
     @classmethod
     def _from_files(cls, files: dict[str, Array], source: str) -> PoseSkill:
