@@ -846,13 +846,23 @@ class Session:
                     self.recorder.sample(sim.time, p, q)
                 elif self.playback is not None:
                     self.playback.tick()
-            if self.playback is not None and self.playback.moved_at is not None and self.train_pressed_wall is not None and self.latency_train_to_motion is None and self.job is not None and self.job.finished:
-                self.latency_train_to_motion = time.perf_counter() - self.train_pressed_wall
+            self._note_train_to_motion()
             if self.mode == "recording" and self.recorder.elapsed > self.max_recording_s:
                 self.stop_recording()
             if self.push_force_shown is not None and sim.time > self._push_until:
                 self.push_force_shown = None
             return n
+
+    def _note_train_to_motion(self) -> None:
+        """Keep the wall time from the Train press to the first command of the playback it led to.
+
+        Only a playback that moved after the press counts; the moment comes from the playback
+        itself, so it does not matter how long the training thread still takes to finish.
+        """
+        pb, pressed = self.playback, self.train_pressed_wall
+        if (self.latency_train_to_motion is None and pressed is not None and pb is not None
+                and pb.moved_wall is not None and pb.moved_wall >= pressed):
+            self.latency_train_to_motion = pb.moved_wall - pressed
 
     def frame(self) -> Frame:
         """Snapshot of what the scene draws."""

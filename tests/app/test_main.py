@@ -7,6 +7,7 @@ import pytest
 from app.main import build_app, main
 from app.screenshot import free_port
 from app.text import md
+from bounds import JOB_S
 
 
 def test_help_exits_cleanly(capsys):
@@ -98,7 +99,7 @@ def test_a_trained_skill_is_back_after_a_restart_and_managed_in_the_gui(tmp_path
     try:
         app.session.auto_play = False
         assert app.session.train().ok
-        assert app.session.job.wait(60) and app.session.job.status == "done", app.session.job.message
+        assert app.session.job.wait(JOB_S) and app.session.job.status == "done", app.session.job.message
         assert app.session.skill_saved
     finally:
         app.stop()
@@ -132,7 +133,7 @@ def test_a_trained_skill_is_back_after_a_restart_and_managed_in_the_gui(tmp_path
         assert list(ui.skill_dd.options) == ["first (in use)"]
         assert s.play().ok
     finally:
-        deadline = time.monotonic() + 10.0
+        deadline = time.monotonic() + JOB_S
         while ui._prediction_busy and time.monotonic() < deadline:  # the path drawn in the background
             time.sleep(0.01)
         app.stop()

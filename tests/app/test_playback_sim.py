@@ -10,6 +10,7 @@ from app.quat import quat_distance  # noqa: E402
 from app.session import Session  # noqa: E402
 from app.simlink import SimLink  # noqa: E402
 from app.storage import DemoStore  # noqa: E402
+from bounds import JOB_S  # noqa: E402
 
 GOAL_P = np.array([0.474, 0.185, 0.155])
 
@@ -21,7 +22,7 @@ def trained(tmp_path_factory):
         store.add(d)
     s = Session(store, SimLink(), auto_play=False)
     assert s.train().ok
-    assert s.job.wait(30) and s.job.status == "done", s.job.message
+    assert s.job.wait(JOB_S) and s.job.status == "done", s.job.message
     return s
 
 
@@ -105,7 +106,7 @@ def test_negated_quaternion_demos_take_the_short_way(tmp_path):
     s = Session(DemoStore(tmp_path), SimLink(), auto_play=False)
     assert s.import_bytes("negated.json", bundle_to_bytes(flipped)).ok
     assert s.train().ok
-    assert s.job.wait(30) and s.job.status == "done", s.job.message
+    assert s.job.wait(JOB_S) and s.job.status == "done", s.job.message
     assert s.play("first demo").ok
     q_start = demos[0].q[0]
     angles = []

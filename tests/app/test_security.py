@@ -21,6 +21,7 @@ from app.origin import allowed_origins, normalise_origin, origin_allowed
 from app.screenshot import free_port
 from app.storage import MAX_DEMOS_PER_BUNDLE, MAX_FILE_BYTES, MAX_SAMPLES, bundle_to_bytes, demo_to_dict
 from app.text import md
+from bounds import JOB_S
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 
@@ -32,7 +33,7 @@ def app(tmp_path_factory):
     a.stop()
 
 
-def _first_message(url: str, origin: str | None, timeout: float = 20.0) -> bytes | str:
+def _first_message(url: str, origin: str | None, timeout: float = JOB_S) -> bytes | str:
     """What a websocket client with this Origin receives first; raises ConnectionClosed if refused."""
     headers = {} if origin is None else {"Origin": origin}
     with connect(url.replace("http://", "ws://"), subprotocols=[SUBPROTOCOL], additional_headers=headers,

@@ -18,6 +18,7 @@ from app.session import Session
 from app.skills import SkillRecord, SkillStore, parse_description
 from app.storage import DemoStore
 from app.training import default_skill_factory
+from bounds import JOB_S
 from fakes import FakeSim, FakeSkill
 from test_session import record
 
@@ -31,7 +32,7 @@ def make_session(folder: Path, **kw) -> Session:
 
 def train(s: Session) -> None:
     assert s.train().ok
-    assert s.job.wait(10) and s.job.status == "done", s.job.message
+    assert s.job.wait(JOB_S) and s.job.status == "done", s.job.message
 
 
 def skill_files(folder: Path) -> dict[str, bytes]:
