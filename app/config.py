@@ -62,6 +62,10 @@ GOAL_ROTATIONAL_STIFFNESS = Range(10.0, 500.0, 10.0, 150.0, "Nm/rad")
 #: Push force (N) and how long a push lasts (s of simulated time).
 PUSH_FORCE = Range(5.0, 60.0, 5.0, 30.0, "N")
 PUSH_DURATION = Range(0.05, 2.0, 0.05, 0.25, "s")
+#: How long the push arrow stays on screen at least (s of simulated time).
+PUSH_SHOWN_S = 1.5
+#: Goal orientation as roll, pitch, yaw (deg, extrinsic x-y-z) in the GUI's goal fields.
+GOAL_ANGLE = Range(-180.0, 180.0, 1.0, 0.0, "deg")
 #: Box (m, robot base frame) that goals and hand targets must lie in: the Panda's reach and a bit.
 WORKSPACE_LOW = np.array([-1.0, -1.0, -0.1])
 WORKSPACE_HIGH = np.array([1.2, 1.0, 1.4])

@@ -108,7 +108,7 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
     from app.sim import PandaSim
 
     sim = SimLink(PandaSim(scene=the_task.scene), ready_q=np.array(the_task.ready_joints))
-    session = Session(store, sim, skill_factory=skill_factory)
+    session = Session(store, sim, skill_factory=skill_factory, goal_presets=the_task.goal_presets())
     skipped = [n for n in session.notices if n.level == "warning" and n.text.startswith("Skipped")]
     skill = session.skill_record
     then = f" and the saved skill {skill.name!r}" if skill is not None else ""

@@ -113,7 +113,8 @@ class Playback:
         The reproduction stops after this many simulation seconds; None: it runs until
         :meth:`stop` (the skill keeps holding the goal, which may still be moved).
     max_trace : int
-        The trace keeps this many latest samples.
+        The trace keeps at most this many samples; when full, every other one is dropped and
+        the logging period doubles, so the trace always covers the whole playback.
     approach_stiffness : (float, float)
         Translational and rotational stiffness of the approach phase.
     converge_tol : (float, float)
@@ -157,6 +158,9 @@ class Playback:
         self._next_log = sim.time
         self._converged_since: float | None = None
         self.moved_at: float | None = None  # simulation time of the first command
+        self._paused_at: float | None = None
+        self._message_before_pause = ""
+        self._t_skill0 = sim.time  # set again when the skill takes over from the approach
         if start_pose is None:
             self.start_p, self.start_q = np.array(p_now), np.array(q_now)
             self._begin_skill()
@@ -191,6 +195,40 @@ class Playback:
         """Simulation seconds since the playback started."""
         return self.sim.time - self._t0
 
+    @property
+    def paused(self) -> bool:
+        """Whether the playback holds the hand (see :meth:`pause`)."""
+        return self._paused_at is not None
+
+    def pause(self) -> None:
+        """Hold the hand at the pose commanded now, at the skill's stiffness, until :meth:`resume`."""
+        with self._lock:
+            if not self.running or self._paused_at is not None:
+                return
+            self._paused_at = self.sim.time
+            self._message_before_pause = self.message
+            d = self.desired
+            if d is not None:
+                zero = np.zeros(3)
+                self.sim.set_target(np.asarray(d.p, float), np.asarray(d.q, float), zero, zero, d.K_p, d.K_o)
+            self.message = "Paused: press Resume to go on"
+
+    def resume(self) -> None:
+        """Go on after :meth:`pause`: the skill continues from its state, the clocks skip the pause."""
+        with self._lock:
+            if self._paused_at is None:
+                return
+            held = self.sim.time - self._paused_at
+            self._paused_at = None
+            # The pause is not part of the motion: approach, convergence and trace times skip it.
+            self._t0 += held
+            self._t_skill0 += held
+            self._t_desired += held
+            if self._converged_since is not None:
+                self._converged_since += held
+            self._next_control = self._next_log = self.sim.time
+            self.message = self._message_before_pause
+
     def stop(self, message: str = "Stopped") -> None:
         """End the playback; the controller keeps holding the last desired pose."""
         with self._lock:
@@ -208,7 +246,7 @@ class Playback:
         """
         with self._lock:
             t = self.sim.time
-            if self.phase == "done":
+            if self.phase == "done" or self._paused_at is not None:
                 return
             if t + 1e-9 >= self._next_control:
                 self._next_control += self.control_dt
@@ -304,9 +342,10 @@ class Playback:
         tr.K_o.append(np.array(d.K_o, float))
         tr.t.append(t - self._t0)  # appended last: readers use len(t)
         if len(tr.t) > self.max_trace:
-            drop = len(tr.t) - self.max_trace
+            # Keep the whole motion from its start: every other sample, and log half as often.
             for lst in (tr.t, tr.p_des, tr.q_des, tr.p_act, tr.q_act, tr.K_p, tr.K_o):
-                del lst[:drop]
+                del lst[1::2]
+            self.log_dt *= 2.0
 
 
 def predict_path(skill: Any, p0: np.ndarray, q0: np.ndarray, *, dt: float = 0.02, max_time: float = 12.0,

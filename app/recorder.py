@@ -39,6 +39,12 @@ class Recorder:
         Speed (m/s) below which the hand counts as still, for trimming.
     keep_still_end : float
         Seconds of stillness kept at the end (the demo should end at rest at its goal).
+    max_pause : float
+        Longest pause (s) kept inside a recording: a teacher who stops to think, or to grab
+        the handle anew, does not want the skill to stop there too. Longer pauses are cut to
+        this length and the rest of the recording moves earlier.
+    still_turn_rate : float
+        Turning rate (rad/s) below which the hand counts as still, with ``still_speed``.
     """
 
     def __init__(
@@ -49,6 +55,8 @@ class Recorder:
         min_path: float = 0.03,
         still_speed: float = 0.005,
         keep_still_end: float = 0.3,
+        max_pause: float = 0.3,
+        still_turn_rate: float = 0.05,
     ) -> None:
         if rate_hz <= 0:
             raise ValueError(f"rate_hz must be positive, got {rate_hz}")
@@ -57,6 +65,8 @@ class Recorder:
         self.min_path = min_path
         self.still_speed = still_speed
         self.keep_still_end = keep_still_end
+        self.max_pause = max_pause
+        self.still_turn_rate = still_turn_rate
         self._lock = threading.Lock()
         self._recording = False
         self._t: list[float] = []
@@ -141,6 +151,7 @@ class Recorder:
                 f"motion for at least {self.min_duration:.1f} s, then press Stop."
             )
         t, p, q = self._trim(t, p, q)
+        t, p, q = self._cut_pauses(t, p, q)
         length = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))) if len(p) > 1 else 0.0
         duration = float(t[-1] - t[0]) if len(t) > 1 else 0.0
         if duration < self.min_duration or length < self.min_path:
@@ -162,3 +173,33 @@ class Recorder:
         end = int(np.searchsorted(t, t[last] + self.keep_still_end, side="right"))
         sl = slice(first, max(end, last + 1))
         return t[sl], p[sl], q[sl]
+
+    def _cut_pauses(self, t: np.ndarray, p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Shorten every still phase inside the recording to ``max_pause`` (times close up)."""
+        if len(t) < 3:
+            return t, p, q
+        dt = np.diff(t)
+        speed = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.maximum(dt, 1e-9)
+        turn = _ROTATIONS.dist(q[:-1], q[1:]) / np.maximum(dt, 1e-9)
+        still = (speed <= self.still_speed) & (turn <= self.still_turn_rate)  # per interval i -> i + 1
+        keep = np.ones(len(t), dtype=bool)
+        i = 0
+        while i < len(still):
+            if not still[i]:
+                i += 1
+                continue
+            j = i
+            while j < len(still) and still[j]:
+                j += 1
+            # intervals i .. j-1 are still: samples i+1 .. j-1 lie inside the pause
+            if j < len(still):  # not the rest at the end, which _trim has already shortened
+                held = np.cumsum(dt[i:j])
+                drop = np.flatnonzero(held > self.max_pause) + i + 1
+                keep[drop[drop < j]] = False
+            i = j
+        if keep.all():
+            return t, p, q
+        kept = np.flatnonzero(keep)
+        # consecutive kept samples keep their spacing; across a cut, one sampling period
+        gaps = np.where(np.diff(kept) == 1, np.diff(t[kept]), self.period)
+        return t[0] + np.concatenate([[0.0], np.cumsum(gaps)]), p[kept], q[kept]

@@ -81,10 +81,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                 browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
                 page = browser.new_page(viewport={"width": args.width, "height": args.height})
                 page.goto(app.url)
-                page.get_by_role("button", name="Train").wait_for(timeout=30_000)
+                page.get_by_role("button", name="Play").wait_for(timeout=30_000)
                 time.sleep(8.0)  # meshes
                 if args.train:
+                    page.get_by_role("tab", name="Train").click()
                     page.get_by_role("button", name="Train").click()
+                    page.get_by_role("tab", name="Play").click()
                     t0 = time.time()
                     while app.session.mode != "playing" and time.time() - t0 < 30:
                         time.sleep(0.1)

@@ -28,6 +28,7 @@ import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Callable, Literal
 
 import numpy as np
@@ -42,6 +43,9 @@ from app.storage import Demo, DemoFormatError, DemoStore, bundle_to_bytes, parse
 from app.text import name_problem, printable
 from app.training import SkillFactory, TrainingJob, prepare_demos
 from sdsrm.fileio import ModelFileError
+from sdsrm.manifolds import UnitQuaternion
+
+_ROTATIONS = UnitQuaternion()
 
 Mode = Literal["idle", "recording", "training", "playing"]
 Level = Literal["info", "success", "warning", "error"]
@@ -80,6 +84,47 @@ class Frame:
     push_force: np.ndarray | None
 
 
+@dataclass(frozen=True)
+class Mark:
+    """Something the user did during a playback, for the plots.
+
+    Attributes
+    ----------
+    t : float
+        Seconds since the playback started (the plots' time axis).
+    kind : {"push", "goal"}
+    size : float
+        The push force (N), or how far the goal moved (m).
+    """
+
+    t: float
+    kind: Literal["push", "goal"]
+    size: float
+
+
+#: Demos whose ends are further apart than this (m, rad) get a warning before training.
+END_SPREAD_WARNING = (0.03, np.deg2rad(10.0))
+
+
+def demo_end_spread(demos: list[Demo]) -> str | None:
+    """A warning if the demos end far apart (a skill learns one goal, the mean of their ends), else None."""
+    if len(demos) < 2:
+        return None
+    ends_p = np.array([d.p[-1] for d in demos])
+    ends_q = np.array([d.q[-1] for d in demos])
+    gap_p = max(float(np.linalg.norm(a - b)) for a in ends_p for b in ends_p)
+    gap_q = max(float(_ROTATIONS.dist(a, b)) for a in ends_q for b in ends_q)
+    if gap_p <= END_SPREAD_WARNING[0] and gap_q <= END_SPREAD_WARNING[1]:
+        return None
+    return (f"The {len(demos)} demos end {100 * gap_p:.0f} cm and {np.degrees(gap_q):.0f} deg apart: a skill "
+            "has one goal, so the far ones will be bent towards it. Hide the demos of another motion "
+            "(New skill puts them all aside)")
+
+
+#: The goal preset that means "the goal of the demonstrations".
+DEMONSTRATED_GOAL = "demonstrated goal"
+
+
 class Session:
     """Shared, thread-safe state of the teaching app.
 
@@ -104,6 +149,8 @@ class Session:
     skill_store : SkillStore, optional
         Where trained skills are saved; default ``skills/`` in the demo folder. Its active skill
         is loaded at construction.
+    goal_presets : dict of str to (array (3,), array (4,)), optional
+        Named goals the GUI offers beside :data:`DEMONSTRATED_GOAL` (e.g. the paper's moved rack).
     """
 
     def __init__(
@@ -119,6 +166,7 @@ class Session:
         auto_play: bool = True,
         max_recording_s: float = 60.0,
         skill_store: SkillStore | None = None,
+        goal_presets: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
     ) -> None:
         self.lock = threading.RLock()
         self.store = store
@@ -161,7 +209,14 @@ class Session:
         self._pending_names: set[str] = set()
         self.start_choice = "first demo"
         self.push_force_shown: np.ndarray | None = None
-        self._push_until = -1.0
+        self._push_shown_until = -1.0
+        self.goal_presets = {name: (check_point(p, f"The goal preset {name!r}"),
+                                    check_quaternion(q, f"The orientation of the goal preset {name!r}"))
+                             for name, (p, q) in (goal_presets or {}).items()}
+        #: pushes and goal changes of the current (or last) playback, oldest first
+        self.marks: list[Mark] = []
+        #: deleted demos and where their files went, for :meth:`undo_delete` (last one last)
+        self.deleted: list[tuple[Demo, Path]] = []
         # timing, for the benchmark and the status line
         self.train_pressed_wall: float | None = None
         self.latency_train_to_motion: float | None = None
@@ -329,7 +384,54 @@ class Session:
             except OSError as exc:
                 return self.notify("error", f"Could not delete {d.name!r}: {exc}")
             self.demos.remove(d)
-            return self.notify("info", f"Deleted {d.name!r} (its file was moved to {where.parent})")
+            self.deleted.append((d, where))
+            self._changed()
+            return self.notify("info", f"Deleted {d.name!r} (its file was moved to {where.parent}; Undo delete "
+                                       "brings it back)")
+
+    def undo_delete(self) -> Notice:
+        """Bring back the demo deleted last (its file returns from ``trash/``)."""
+        with self.lock:
+            if not self.deleted:
+                return self.notify("info", "Nothing to undo")
+            d, where = self.deleted[-1]
+            try:
+                restored = self.store.restore(where, d.uid)
+            except OSError as exc:
+                return self.notify("error", f"Could not bring back {d.name!r}: {exc}")
+            self.deleted.pop()
+            name = unique_name(d.name, [x.name for x in self.demos])
+            if name != d.name:  # the name was taken meanwhile
+                restored = restored.copy(name=name)
+                try:
+                    self.store.update(restored)
+                except OSError as exc:
+                    return self.notify("warning", f"Brought back {d.name!r}, but could not rename it: {exc}")
+            self.demos.append(restored)
+            self._changed()
+            return self.notify("info", f"Brought back {restored.name!r}")
+
+    def new_skill(self) -> Notice:
+        """Start a fresh set of demos: the visible ones are hidden (kept, and shown again at will)."""
+        with self.lock:
+            if self.mode in ("recording", "training"):
+                return self.notify("warning", f"Wait until the {self.mode} ends")
+            aside = [d for d in self.demos if not d.hidden]
+            failed = []
+            for d in aside:
+                updated = d.copy(hidden=True)
+                try:
+                    if d.uid not in self.unsaved:
+                        self.store.update(updated)
+                except OSError as exc:
+                    failed.append(f"{d.name!r} ({exc})")
+                    continue
+                self.demos[self.demos.index(d)] = updated
+            self._changed()
+            if failed:
+                return self.notify("error", f"Could not put aside {', '.join(failed)}")
+            return self.notify("info", f"Put {len(aside)} demo(s) aside (hidden, not deleted): record the demos "
+                                       "of the new skill, then Train")
 
     def import_bytes(self, filename: str, data: bytes) -> Notice:
         """Import demos from an uploaded file (JSON demo, JSON bundle or .npz)."""
@@ -468,6 +570,9 @@ class Session:
                 hidden = len(self.demos)
                 hint = f" ({hidden} hidden demo(s): show them first)" if hidden else ""
                 return self.notify("error", f"No demonstration to train on{hint}: record one or import a demo file")
+            spread = demo_end_spread(demos)
+            if spread is not None:
+                self.notify("warning", spread)
             if self.mode == "playing":
                 self._stop_playback("Playback stopped for training")
             self.mode = "training"
@@ -723,6 +828,18 @@ class Session:
                 return d.p[0], d.q[0]
         return None
 
+    def start_pose(self, choice: str) -> tuple[np.ndarray, np.ndarray]:
+        """Where a playback from ``choice`` (see :meth:`start_options`) starts: a demo's start or the hand."""
+        with self.lock:
+            pose = self._start_pose(choice)
+            return pose if pose is not None else self.hand_pose()
+
+    def hand_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The simulated hand's pose now: position (3,) and orientation ``(w, x, y, z)`` (4,)."""
+        with self.lock:
+            p, q = self.sim.ee_pose()
+            return np.array(p, float), np.array(q, float)
+
     def play(self, start: str | None = None) -> Notice:
         """Run the trained skill from ``start`` (see :meth:`start_options`)."""
         with self.lock:
@@ -743,6 +860,7 @@ class Session:
             except Exception as exc:  # noqa: BLE001 - a learner error must not kill the GUI
                 return self.notify("error", f"Could not start the playback: {type(exc).__name__}: {exc}")
             self.mode = "playing"
+            self.marks = []
             return self.notify("info", f"Playing from {choice}")
 
     def _stop_playback(self, message: str | None) -> None:
@@ -770,6 +888,37 @@ class Session:
                 return self.notify("info", "Playback stopped")
             return self.notify("info", "Nothing to stop")
 
+    @property
+    def paused(self) -> bool:
+        """Whether a playback is paused."""
+        pb = self.playback
+        return pb is not None and pb.paused
+
+    def pause(self) -> Notice:
+        """Hold the robot where the playback has brought it (see :meth:`resume`)."""
+        with self.lock:
+            if self.playback is None or not self.playback.running:
+                return self.notify("info", "Nothing to pause: press Play first")
+            self.playback.pause()
+            return self.notify("info", "Paused: the robot holds its pose (Resume to go on)")
+
+    def resume(self) -> Notice:
+        """Continue a paused playback."""
+        with self.lock:
+            if not self.paused:
+                return self.notify("info", "Nothing to resume")
+            self.playback.resume()
+            return self.notify("info", "Resumed")
+
+    def toggle_play(self) -> Notice:
+        """Play, pause or resume, whichever comes next (the space key)."""
+        with self.lock:
+            if self.paused:
+                return self.resume()
+            if self.playback is not None and self.playback.running:
+                return self.pause()
+            return self.play()
+
     def set_goal(self, p: np.ndarray, q: np.ndarray) -> Notice | None:
         """Switch the goal (position and orientation ``(w, x, y, z)``), live during playback.
 
@@ -781,6 +930,7 @@ class Session:
         except InputError as exc:
             return self.notify("warning", str(exc))
         with self.lock:
+            self._mark_goal_change(p)
             self.goal_p, self.goal_q = p, q
             self._goal_user_set = True
             if self.skill is not None:
@@ -788,12 +938,48 @@ class Session:
             self._changed()
             return None
 
+    def _mark_goal_change(self, new_p: np.ndarray) -> None:
+        """Mark a goal change in the plots; a drag sends many, one mark per half second is enough."""
+        pb = self.playback
+        if pb is None or self.goal_p is None:
+            return
+        t = pb.elapsed
+        moved = float(np.linalg.norm(new_p - self.goal_p))
+        last = next((m for m in reversed(self.marks) if m.kind == "goal"), None)
+        if last is not None and t - last.t <= 0.5:
+            self.marks[self.marks.index(last)] = Mark(last.t, "goal", last.size + moved)
+        elif moved > 0.0:
+            self.marks.append(Mark(t, "goal", moved))
+
+    def marks_copy(self) -> list[Mark]:
+        """The marks of the current (or last) playback."""
+        with self.lock:
+            return list(self.marks)
+
+    def goal_preset_names(self) -> list[str]:
+        """The goals the GUI offers: the demonstrated one, then the presets."""
+        return [DEMONSTRATED_GOAL, *self.goal_presets]
+
+    def use_goal_preset(self, name: str) -> Notice:
+        """Switch to a named goal (see :meth:`goal_preset_names`), live during playback."""
+        if name == DEMONSTRATED_GOAL:
+            return self.reset_goal()
+        if name not in self.goal_presets:
+            return self.notify("warning", f"Unknown goal {name!r}; choose one of {', '.join(self.goal_preset_names())}")
+        with self.lock:
+            if self.skill is None:
+                return self.notify("info", "Train a skill first: a goal is where a skill ends")
+            p, q = self.goal_presets[name]
+            refused = self.set_goal(p, q)
+            return refused or self.notify("info", f"Goal: {name}")
+
     def reset_goal(self) -> Notice:
         """Back to the demonstrated goal."""
         with self.lock:
             if self.learned_goal is None:
                 return self.notify("info", "No trained skill yet")
             self._goal_user_set = False
+            self._mark_goal_change(self.learned_goal[0])
             self.goal_p, self.goal_q = (x.copy() for x in self.learned_goal)
             self._apply_goal()
             return self.notify("info", "Goal reset to the demonstrated one")
@@ -818,7 +1004,10 @@ class Session:
         with self.lock:
             self.sim.push(force, duration)
             self.push_force_shown = force.copy()
-            self._push_until = self.sim.time + duration
+            # A push of a quarter second is over before the eye finds the arrow.
+            self._push_shown_until = self.sim.time + max(duration, config.PUSH_SHOWN_S)
+            if self.playback is not None:
+                self.marks.append(Mark(self.playback.elapsed, "push", float(np.linalg.norm(force))))
             return self.notify("info", f"Pushed the hand with {np.linalg.norm(force):.0f} N for {duration:.2f} s")
 
     # ------------------------------------------------------------------------------------------
@@ -849,7 +1038,7 @@ class Session:
             self._note_train_to_motion()
             if self.mode == "recording" and self.recorder.elapsed > self.max_recording_s:
                 self.stop_recording()
-            if self.push_force_shown is not None and sim.time > self._push_until:
+            if self.push_force_shown is not None and sim.time > self._push_shown_until:
                 self.push_force_shown = None
             return n
 
@@ -910,6 +1099,17 @@ class Session:
                 "realtime_factor": self.measured_realtime_factor(),
                 "notice": None if last is None else {"id": last.id, "level": last.level, "text": last.text},
             }
+
+    def activity(self) -> tuple[str, float | None]:
+        """What the current mode is doing, in words, and the training progress (0..1) or None."""
+        with self.lock:
+            if self.mode == "recording":
+                return f"{self.recorder.elapsed:.1f} s, {self.recorder.n_samples} samples", None
+            if self.mode == "training" and self.job is not None:
+                return self.job.message, float(self.job.progress)
+            if self.mode == "playing" and self.playback is not None:
+                return self.playback.message, None
+            return "", None
 
     def trace_arrays(self) -> dict[str, np.ndarray] | None:
         """The current (or last) playback's trace as arrays, or None."""

@@ -436,6 +436,26 @@ class DemoStore:
             os.replace(path, target)
             return target
 
+    def restore(self, trashed: Path, uid: str) -> Demo:
+        """Move a file that :meth:`delete` put in ``trash/`` back as demo ``uid`` and return the demo.
+
+        Raises
+        ------
+        FileExistsError
+            If a demo file ``uid`` exists again (nothing is overwritten).
+        DemoFormatError
+            If the file in the trash is no longer a demo (it stays there).
+        """
+        with self._lock:
+            target = self.folder / f"{uid}.json"
+            if target.exists():
+                raise FileExistsError(f"{target} exists; {trashed.name} stays in {self.trash}")
+            items = parse_demo_bytes(trashed.read_bytes(), filename=trashed.name)
+            if len(items) != 1:
+                raise DemoFormatError(f"{trashed.name}: holds {len(items)} demos, expected one per file")
+            os.replace(trashed, target)
+            return items[0].copy(uid=uid)
+
 
 def unique_name(name: str, existing: Iterable[str]) -> str:
     """Return ``name``, or ``name (2)``, ``name (3)``, ... so that it is not in ``existing``."""

@@ -55,6 +55,9 @@ class Task:
         The initial view (m, base frame).
     ready_joints : tuple of 7 float
         The arm configuration (rad) the app starts in and pulls the redundancy towards.
+    goal_runs : tuple of (str, str)
+        Goal presets of the GUI as ``(label, run)``: the goal of the run of the paper's robot
+        experiment :data:`app.sim.experiment.RUNS` called ``run``.
     """
 
     name: str
@@ -64,18 +67,25 @@ class Task:
     default_data: str
     camera_position: tuple[float, float, float]
     camera_look_at: tuple[float, float, float]
-
     ready_joints: tuple[float, ...]
+    goal_runs: tuple[tuple[str, str], ...] = ()
 
     @property
     def demos_path(self) -> Path:
         """The embedded demos."""
         return STATIC / self.demos_file
 
+    def goal_presets(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """The goal presets, label -> (position (3,), orientation ``(w, x, y, z)`` (4,))."""
+        from app.sim.experiment import RUNS
+
+        return {label: (RUNS[run].goal_p.copy(), RUNS[run].goal_q.copy()) for label, run in self.goal_runs}
+
 
 TASKS: dict[str, Task] = {
     "stack": Task("stack", "bottle stacking", "stack", "default_demos.json", "data",
-                  (1.0, -1.05, 0.62), (0.38, -0.3, 0.2), tuple(TASK_READY_Q)),
+                  (1.0, -1.05, 0.62), (0.38, -0.3, 0.2), tuple(TASK_READY_Q),
+                  (("moved rack (paper)", "moved"), ("rotated rack (paper)", "rotated"))),
     "drill": Task("drill", "drilling", "drill", "drill_demos.json", "data-drill",
                   (1.25, -0.95, 0.75), (0.45, -0.15, 0.25), tuple(DRILL_START_JOINTS)),
 }

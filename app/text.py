@@ -64,3 +64,8 @@ def md(text: object) -> str:
     """``text`` escaped for viser markdown: shown literally, never read as HTML or markdown."""
     s = printable(text).replace("\n", " ")
     return html.escape(_MD_SPECIAL.sub(r"\\\1", s), quote=True)
+
+
+def html_text(text: object) -> str:
+    """``text`` escaped for an HTML element of the GUI: shown literally, never read as markup."""
+    return html.escape(printable(text).replace("\n", " "), quote=True)

@@ -17,15 +17,19 @@ from typing import Any
 import numpy as np
 import viser
 import viser.uplot
+from scipy.spatial.transform import Rotation
 
 from app import config
 from app.config import InputError
 from app.playback import predict_path
-from app.session import Frame, Notice, Session
+from app.session import DEMONSTRATED_GOAL, Frame, Notice, Session
 from app.teaching import EXPLANATION, teaching_data
-from app.text import md
+from app.text import html_text, md
 from app.training import format_report
 from app.ui.scene import PALETTE, SceneView
+
+#: How many stiffness ellipsoids are drawn along the predicted path.
+ELLIPSOIDS_ALONG_PATH = 10
 from app.ui.teaching_view import TeachingView
 
 _LEVEL_COLOR = {"info": "blue", "success": "green", "warning": "yellow", "error": "red"}
@@ -34,6 +38,56 @@ _PUSH_DIRS = {
     "+y (left)": (0.0, 1.0, 0.0), "-y (right)": (0.0, -1.0, 0.0),
     "+z (up)": (0.0, 0.0, 1.0), "-z (down)": (0.0, 0.0, -1.0),
 }
+
+#: What the Drag buttons choose: the handle that is shown (never both at once, so never on top
+#: of each other).
+_DRAG_TARGETS = ("Goal", "Hand")
+
+#: Keyboard shortcuts: (key, command, what it does). Keys do nothing while a text field has focus.
+SHORTCUTS = (
+    ("space", "Play / pause", "Play the skill, pause it, or resume it"),
+    ("R", "Record / stop recording", "Start a recording, or end and save it"),
+    ("P", "Push", "Push the hand with the force and direction of the Push folder"),
+    ("G", "Drag goal / hand", "Switch the handle you drag between the goal and the hand"),
+    ("V", "Reset view", "Back to the initial camera"),
+)
+
+STIFFNESS_LEGEND = (
+    "**Orange ellipsoids**: the stiffness the skill will command along the predicted path (light blue "
+    "line). **Pink ellipsoid**: the stiffness commanded at the hand now. Each axis is the stiffness "
+    "in that direction: a semi-axis of 3 cm is the goal stiffness (1000 N/m by default), a round "
+    "ball is equally stiff in every direction, a flat disc is soft along its thin axis.  \n"
+    "{numbers}"
+)
+
+
+def rpy_deg_to_quat(rpy: np.ndarray) -> np.ndarray:
+    """Roll, pitch, yaw (deg; extrinsic x, then y, then z) to a unit quaternion ``(w, x, y, z)``."""
+    x, y, z, w = Rotation.from_euler("xyz", np.asarray(rpy, float), degrees=True).as_quat()
+    return np.array([w, x, y, z])
+
+
+def quat_to_rpy_deg(q: np.ndarray) -> np.ndarray:
+    """A unit quaternion ``(w, x, y, z)`` as roll, pitch, yaw (deg), the inverse of :func:`rpy_deg_to_quat`."""
+    w, x, y, z = np.asarray(q, float)
+    return Rotation.from_quat([x, y, z, w]).as_euler("xyz", degrees=True)
+
+
+def _shortcuts_markdown() -> str:
+    """The keyboard shortcuts as a markdown table."""
+    rows = ["| key | does |", "|---|---|"] + [f"| {key} | {text} |" for key, _, text in SHORTCUTS]
+    return "\n".join(rows) + "\n\nAll commands also in the command palette (Ctrl+K)."
+
+
+def _status_box(status: str, mode: str, extra: str) -> str:
+    """The status box: the last message (two lines at most) and the mode line, in a fixed height."""
+    line = "white-space:nowrap;overflow:hidden;text-overflow:ellipsis"
+    return (
+        '<div style="height:4.4em;overflow:hidden;font-size:0.85em;line-height:1.45em">'
+        '<div style="height:2.9em;overflow:hidden;display:-webkit-box;-webkit-line-clamp:2;'
+        f'-webkit-box-orient:vertical"><b>Status:</b> {html_text(status)}</div>'
+        f'<div style="{line}">Mode: <b>{html_text(mode)}</b>{html_text(extra)}</div></div>'
+    )
 
 
 class AppUI:
@@ -69,6 +123,9 @@ class AppUI:
         self._last_trace: dict[str, np.ndarray] | None = None
         self._uid_of_label: dict[str, str] = {}
         self._skill_uid_of_label: dict[str, str] = {}
+        self._drag_target = "Goal" if session.skill is not None else "Hand"
+        self._goal_fields_key: Any = None
+        self._shown_mode = ""
         self._build_gui()
         self._build_handles()
         session.add_frame_listener(self.on_frame)
@@ -78,11 +135,62 @@ class AppUI:
         gui = self.server.gui
         s = self.session
         gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
-        gui.add_markdown("## SDS-RM teaching app\nTeach the Panda by dragging its hand, press **Train**, then **Play**.")
-        self.status_md = gui.add_markdown("**Status:** starting")
-        self.mode_md = gui.add_markdown("")
+        gui.add_markdown("**SDS-RM teaching app**: drag the hand to **Record** demos, **Train**, then **Play**.")
+        # A fixed-height box: a message that wraps never moves the buttons below it.
+        self.status_md = gui.add_html(_status_box("starting", "idle", ""))
+        tabs = gui.add_tab_group()
+        with tabs.add_tab("Play", viser.Icon.PLAYER_PLAY):
+            self.btn_play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, color="blue",
+                                           hint="Run the trained skill from the start below (space)")
+            self.btn_pause = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE,
+                                            hint="Hold the robot where it is; press again to resume (space)")
+            self.btn_stop = gui.add_button("Stop", icon=viser.Icon.PLAYER_STOP, hint="End the playback")
+            self.start_dd = gui.add_dropdown("Start from", options=s.start_options(), initial_value=s.start_choice)
+            self.drag_buttons = gui.add_button_group("Drag", options=_DRAG_TARGETS)
+            self.drag_md = gui.add_markdown("")
+            with gui.add_folder("Goal"):
+                self.goal_dd = gui.add_dropdown("Goal preset", options=s.goal_preset_names(),
+                                                initial_value=DEMONSTRATED_GOAL)
+                low, high = config.WORKSPACE_LOW, config.WORKSPACE_HIGH
+                self.goal_pos = gui.add_vector3("Goal position (m)", initial_value=(0.0, 0.0, 0.0), step=0.005,
+                                                min=tuple(low), max=tuple(high),
+                                                hint="x forward, y left, z up, from the robot's base")
+                r = config.GOAL_ANGLE
+                self.goal_rpy = gui.add_vector3("Goal roll, pitch, yaw (deg)", initial_value=(0.0, 0.0, 0.0),
+                                                step=r.step, min=(r.low,) * 3, max=(r.high,) * 3,
+                                                hint="Turns about the base's x, y and z axes, in that order")
+                self.btn_reset_goal = gui.add_button("Reset goal", hint="Back to the demonstrated goal")
+            with gui.add_folder("Push", expand_by_default=False):
+                self.push_dir = gui.add_dropdown("Push direction", options=list(_PUSH_DIRS), initial_value="+y (left)")
+                r = config.PUSH_FORCE
+                self.push_n = gui.add_slider("Push force (N)", min=r.low, max=r.high, step=r.step,
+                                             initial_value=r.default)
+                self.btn_push = gui.add_button("Push", icon=viser.Icon.HAND_FINGER, hint="Push the hand (P)")
+            with gui.add_folder("Stiffness", expand_by_default=False):
+                self.cb_ellipsoids = gui.add_checkbox("Stiffness ellipsoids", initial_value=True)
+                self.legend_md = gui.add_markdown(STIFFNESS_LEGEND)
 
-        with gui.add_folder("Skill"):
+        with tabs.add_tab("Teach", viser.Icon.HAND_GRAB):
+            self.btn_record = gui.add_button("Record", icon=viser.Icon.PLAYER_RECORD, color="red",
+                                             hint="Start recording, then drag the handle at the hand (R)")
+            self.btn_stop_recording = gui.add_button("Stop recording", icon=viser.Icon.PLAYER_STOP,
+                                                     hint="End the recording and save it (R)")
+            self.btn_new_skill = gui.add_button("New skill", icon=viser.Icon.PLUS,
+                                                hint="Put the current demos aside (hidden) to teach another motion")
+            self.demos_md = gui.add_markdown("")
+            self.demo_dd = gui.add_dropdown("Demo", options=["(none)"], initial_value="(none)")
+            self.demo_name = gui.add_text("Demo name", initial_value="")
+            self.btn_rename = gui.add_button("Rename")
+            self.btn_hide = gui.add_button("Hide / show")
+            self.btn_delete = gui.add_button("Delete", color="red", hint="Its file goes to trash/; Undo delete brings it back")
+            self.btn_undo = gui.add_button("Undo delete", icon=viser.Icon.ARROW_BACK_UP, visible=False)
+            self.btn_save_again = gui.add_button("Save again", icon=viser.Icon.DEVICE_FLOPPY, visible=False,
+                                                 hint="Write the demos that could not be saved")
+            self.upload = gui.add_upload_button("Import demos", icon=viser.Icon.UPLOAD, mime_type="*/*",
+                                                hint="A demo (.json or .npz) or a bundle exported here")
+            self.btn_export = gui.add_button("Export demos", icon=viser.Icon.DOWNLOAD)
+
+        with tabs.add_tab("Train", viser.Icon.BRAIN):
             r = config.GAUSSIANS
             self.sl_k = gui.add_slider("Gaussians", min=r.low, max=r.high, step=r.step,
                                        initial_value=s.train_params["n_components"])
@@ -93,7 +201,8 @@ class AppUI:
             self.sl_kp = gui.add_slider("Goal stiffness (N/m)", min=r.low, max=r.high, step=r.step,
                                         initial_value=s.train_params["k_p_goal"])
             self.cb_autoplay = gui.add_checkbox("Play after training", initial_value=s.auto_play)
-            self.btn_train = gui.add_button("Train", icon=viser.Icon.BRAIN, color="green")
+            self.btn_train = gui.add_button("Train", icon=viser.Icon.BRAIN, color="green",
+                                            hint="Learn a skill from the visible demos")
             self.progress = gui.add_progress_bar(0.0, visible=False)
             self.report_md = gui.add_markdown("*No skill trained yet.*")
             with gui.add_folder("Saved skills", expand_by_default=False):
@@ -101,59 +210,59 @@ class AppUI:
                 self.skill_name = gui.add_text("Skill name", initial_value="",
                                                hint="The name for Save as and Rename")
                 self.skill_buttons = gui.add_button_group("Action", options=self._SKILL_ACTIONS)
-            self.start_dd = gui.add_dropdown("Start from", options=s.start_options(), initial_value=s.start_choice)
-            self.btn_play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, color="blue")
-            self.btn_reset_goal = gui.add_button("Reset goal")
-            self.push_dir = gui.add_dropdown("Push direction", options=list(_PUSH_DIRS), initial_value="+y (left)")
-            r = config.PUSH_FORCE
-            self.push_n = gui.add_slider("Push force (N)", min=r.low, max=r.high, step=r.step, initial_value=r.default)
-            self.btn_push = gui.add_button("Push", icon=viser.Icon.HAND_FINGER)
-            self.cb_ellipsoids = gui.add_checkbox("Stiffness ellipsoids", initial_value=True)
 
-        with gui.add_folder("Teach"):
-            self.btn_record = gui.add_button("Record", icon=viser.Icon.PLAYER_RECORD, color="red",
-                                             hint="Start recording, then drag the handle at the hand")
-            self.btn_stop = gui.add_button("Stop", icon=viser.Icon.PLAYER_STOP, hint="Stop recording or playback")
-            self.demo_dd = gui.add_dropdown("Demo", options=["(none)"], initial_value="(none)")
-            self.demo_name = gui.add_text("Demo name", initial_value="")
-            self.btn_rename = gui.add_button("Rename")
-            self.btn_hide = gui.add_button("Hide / show")
-            self.btn_delete = gui.add_button("Delete", color="red")
-            self.btn_save_again = gui.add_button("Save again", icon=viser.Icon.DEVICE_FLOPPY, visible=False,
-                                                 hint="Write the demos that could not be saved")
-            self.demos_md = gui.add_markdown("")
-            self.upload = gui.add_upload_button("Import demos", icon=viser.Icon.UPLOAD, mime_type="*/*",
-                                                hint="A demo (.json or .npz) or a bundle exported here")
-            self.btn_export = gui.add_button("Export demos", icon=viser.Icon.DOWNLOAD)
+        with tabs.add_tab("Plots", viser.Icon.CHART_LINE):
+            self._build_plots()
 
-        with gui.add_folder("Messages", expand_by_default=False):
-            self.log_md = gui.add_markdown("")
-
-        with gui.add_folder("Plots", expand_by_default=False):
-            t = np.zeros(2)
-            self.plot_p = gui.add_uplot(
-                (t, t, t, t, t, t, t),
-                ({"label": "t (s)"}, {"label": "x", "stroke": "#d62728"}, {"label": "y", "stroke": "#2ca02c"},
-                 {"label": "z", "stroke": "#1f77b4"}, {"label": "x des", "stroke": "#d62728", "dash": [4, 4]},
-                 {"label": "y des", "stroke": "#2ca02c", "dash": [4, 4]}, {"label": "z des", "stroke": "#1f77b4", "dash": [4, 4]}),
-                title="Hand position (m)", aspect=1.6)
-            self.plot_q = gui.add_uplot(
-                (t, t, t, t, t),
-                ({"label": "t (s)"}, {"label": "w", "stroke": "#444444"}, {"label": "x", "stroke": "#d62728"},
-                 {"label": "y", "stroke": "#2ca02c"}, {"label": "z", "stroke": "#1f77b4"}),
-                title="Hand orientation (quaternion)", aspect=1.6)
-            self.plot_k = gui.add_uplot(
-                (t, t, t, t),
-                ({"label": "t (s)"}, {"label": "k1", "stroke": "#9467bd"}, {"label": "k2", "stroke": "#8c564b"},
-                 {"label": "k3", "stroke": "#e377c2"}),
-                title="Stiffness eigenvalues (N/m)", aspect=1.6)
-
-        with gui.add_folder("Teaching view"):
+        with tabs.add_tab("Learn", viser.Icon.SCHOOL):
             self.cb_teach = gui.add_checkbox("Show tangent space", initial_value=True)
             self.teach_dd = gui.add_dropdown("Space", options=["position", "orientation"], initial_value="position")
             self.teach_md = gui.add_markdown("*Train a skill to see what SDS-RM learned.*")
 
+        with gui.add_folder("Messages", expand_by_default=False):
+            self.log_md = gui.add_markdown("")
+        with gui.add_folder("Keys and view", expand_by_default=False):
+            gui.add_markdown(_shortcuts_markdown())
+            self.btn_reset_view = gui.add_button("Reset view", icon=viser.Icon.FOCUS_CENTERED,
+                                                 hint="Back to the initial camera (V)")
+        self._commands = {label: gui.add_command(label, description=text, hotkey=key)
+                          for key, label, text in SHORTCUTS}
+
         self._wire_gui()
+
+    def _build_plots(self) -> None:
+        """Hand position, orientation, stiffness and what happened, against seconds since Play."""
+        gui = self.server.gui
+        t = np.zeros(2)
+        seconds = {"x": {"time": False}}  # uPlot formats x as a date unless told otherwise
+        axes = ({"label": "time since Play (s)"}, {})
+
+        def actual(label: str, color: str) -> dict[str, Any]:
+            return {"label": label, "stroke": color, "width": 2}
+
+        def desired(label: str, color: str) -> dict[str, Any]:
+            return {"label": label, "stroke": color, "width": 1, "dash": [6, 4], "alpha": 0.7}
+
+        x_c, y_c, z_c = "#d62728", "#2ca02c", "#1f77b4"
+        self.plot_p = gui.add_uplot(
+            (t,) * 7,
+            ({"label": "t (s)"}, actual("x", x_c), actual("y", y_c), actual("z", z_c),
+             desired("x desired", x_c), desired("y desired", y_c), desired("z desired", z_c)),
+            title="Hand position (m): solid actual, dashed desired", aspect=1.6, scales=seconds, axes=axes)
+        self.plot_q = gui.add_uplot(
+            (t,) * 5,
+            ({"label": "t (s)"}, actual("w", "#444444"), actual("x", x_c), actual("y", y_c), actual("z", z_c)),
+            title="Hand orientation (unit quaternion)", aspect=1.6, scales=seconds, axes=axes)
+        self.plot_k = gui.add_uplot(
+            (t,) * 4,
+            ({"label": "t (s)"}, actual("stiffest", "#9467bd"), actual("middle", "#8c564b"),
+             actual("softest", "#e377c2")),
+            title="Stiffness along its axes (N/m)", aspect=1.6, scales=seconds, axes=axes)
+        self.plot_events = gui.add_uplot(
+            (t,) * 4,
+            ({"label": "t (s)"}, actual("tracking error (mm)", "#444444"), actual("push (N)", "#ff2828"),
+             actual("goal moved (cm)", "#e6b400")),
+            title="Tracking error, pushes and goal changes", aspect=1.6, scales=seconds, axes=axes)
 
     def _tell(self, event: Any, notice: Notice | None) -> None:
         """Show a notice: the status line for everyone, a toast for the tab that acted if bad."""
@@ -248,11 +357,58 @@ class AppUI:
 
         @g(self.btn_record.on_click)
         def _(event: Any) -> None:
-            self._tell(event, s.start_recording())
+            self._tell(event, self._record())
 
         @g(self.btn_stop.on_click)
         def _(event: Any) -> None:
             self._tell(event, s.stop())
+
+        @g(self.btn_stop_recording.on_click)
+        def _(event: Any) -> None:
+            self._tell(event, s.stop())
+
+        @g(self.btn_pause.on_click)
+        def _(event: Any) -> None:
+            self._tell(event, s.resume() if s.paused else s.pause())
+
+        @g(self.btn_new_skill.on_click)
+        def _(event: Any) -> None:
+            notice = s.new_skill()
+            if notice.ok:
+                self.set_drag_target("Hand")
+            self._tell(event, notice)
+
+        @g(self.btn_undo.on_click)
+        def _(event: Any) -> None:
+            self._tell(event, s.undo_delete())
+
+        @g(self.drag_buttons.on_click)
+        def _(event: Any) -> None:
+            self._tell(event, self.set_drag_target(str(self.drag_buttons.value)))
+
+        @g(self.goal_dd.on_update)
+        def _(event: Any) -> None:
+            if event.client is None:  # set by the server itself
+                return
+            self._tell(event, s.use_goal_preset(str(self.goal_dd.value)))
+            self._move_goal_handle()
+
+        @g(self.goal_pos.on_update)
+        def _(event: Any) -> None:
+            if event.client is not None:
+                self._tell(event, self.goal_from_fields())
+
+        @g(self.goal_rpy.on_update)
+        def _(event: Any) -> None:
+            if event.client is not None:
+                self._tell(event, self.goal_from_fields())
+
+        @g(self.btn_reset_view.on_click)
+        def _(event: Any) -> None:
+            self.reset_view()
+
+        for key, label, _text in SHORTCUTS:
+            self._commands[label].on_trigger(self._guarded_command(self.shortcut_action(key)))
 
         @g(self.btn_train.on_click)
         def _(event: Any) -> None:
@@ -278,11 +434,7 @@ class AppUI:
 
         @g(self.btn_push.on_click)
         def _(event: Any) -> None:
-            direction = _PUSH_DIRS.get(self.push_dir.value)
-            if direction is None:
-                raise InputError(f"Unknown push direction {self.push_dir.value!r}; choose one of the list")
-            f = np.array(direction) * config.PUSH_FORCE.check(self.push_n.value, "The push force")
-            self._tell(event, s.push(f))
+            self._tell(event, self.push())
 
         @g(self.demo_dd.on_update)
         def _(event: Any) -> None:
@@ -351,17 +503,131 @@ class AppUI:
         def _(event: Any) -> None:
             self._prediction_key = None
 
+    def _guarded_command(self, action: Callable[[], Notice | None]) -> Callable[[Any], None]:
+        """A command palette callback that runs ``action`` and shows its notice, never raising."""
+        def run(event: Any) -> None:
+            try:
+                self._tell(event, action())
+            except InputError as exc:
+                self._tell(event, self.session.notify("warning", str(exc)))
+            except Exception as exc:  # noqa: BLE001 - a callback must never raise into viser
+                traceback.print_exc()
+                self._tell(event, self.session.notify("error", f"Something went wrong: {type(exc).__name__}: {exc}"))
+        return run
+
+    def shortcut_action(self, key: str) -> Callable[[], Notice | None]:
+        """What the shortcut ``key`` of :data:`SHORTCUTS` does."""
+        s = self.session
+        actions: dict[str, Callable[[], Notice | None]] = {
+            "space": lambda: s.toggle_play(),
+            "R": lambda: s.stop() if s.mode == "recording" else self._record(),
+            "P": self.push,
+            "G": lambda: self.set_drag_target("Hand" if self.drag_target == "Goal" else "Goal"),
+            "V": self.reset_view,
+        }
+        if key not in actions:
+            raise InputError(f"Unknown shortcut {key!r}; the keys are {', '.join(k for k, _, _ in SHORTCUTS)}")
+        return actions[key]
+
+    def _record(self) -> Notice:
+        notice = self.session.start_recording()
+        if notice.ok:
+            self.set_drag_target("Hand")
+        return notice
+
+    def push(self) -> Notice:
+        """Push the hand with the direction and force the Push folder shows."""
+        direction = _PUSH_DIRS.get(self.push_dir.value)
+        if direction is None:
+            raise InputError(f"Unknown push direction {self.push_dir.value!r}; choose one of the list")
+        f = np.array(direction) * config.PUSH_FORCE.check(self.push_n.value, "The push force")
+        return self.session.push(f)
+
+    def reset_view(self) -> None:
+        """Every tab's camera back to the initial view."""
+        initial = self.server.initial_camera
+        for client in self.server.get_clients().values():
+            client.camera.position = initial.position
+            client.camera.look_at = initial.look_at
+            client.camera.up_direction = (0.0, 0.0, 1.0)
+
+    # ------------------------------------------------------------------------------ the goal
+    @property
+    def drag_target(self) -> str:
+        """The handle the user drags: "Goal" or "Hand" (see :meth:`handles_shown`)."""
+        return self._drag_target
+
+    def set_drag_target(self, target: str) -> Notice | None:
+        """Choose the handle to drag; the other one is hidden."""
+        if target not in _DRAG_TARGETS:
+            raise InputError(f"Unknown drag target {target!r}; choose one of {', '.join(_DRAG_TARGETS)}")
+        self._drag_target = target
+        self._show_handles()
+        if target == "Goal" and self.session.skill is None:
+            return self.session.notify("info", "Train a skill first: the goal is where a skill ends")
+        return None
+
+    def handles_shown(self) -> tuple[bool, bool]:
+        """Whether the hand handle and the goal handle are shown now (never both).
+
+        Recording drags the hand; a playback moves the hand itself, so only the goal can be
+        dragged; otherwise the Drag choice decides (the goal exists only once a skill is trained).
+        """
+        s = self.session
+        mode = s.mode
+        if mode == "recording":
+            return True, False
+        has_goal = s.skill is not None and s.goal_p is not None
+        if mode == "playing":
+            return False, has_goal
+        if mode == "training":
+            return False, False
+        goal = self._drag_target == "Goal" and has_goal
+        return not goal, goal
+
+    def _show_handles(self) -> None:
+        hand, goal = self.handles_shown()
+        self.hand_handle.visible = hand
+        self.goal_handle.visible = goal
+        what = "the goal (yellow ball)" if goal else "the hand" if hand else "nothing (the robot is busy)"
+        self.drag_md.content = f"You drag **{what}**. Drag the coloured rings to turn it."
+
+    def goal_from_fields(self) -> Notice | None:
+        """Set the goal from the position and roll-pitch-yaw fields."""
+        p = config.check_point(self.goal_pos.value, "The goal position")
+        rpy = [config.GOAL_ANGLE.check(v, f"The goal {axis} angle") for v, axis in zip(self.goal_rpy.value,
+                                                                                      ("roll", "pitch", "yaw"))]
+        if self.session.skill is None:
+            return self.session.notify("info", "Train a skill first: the goal is where a skill ends")
+        notice = self.session.set_goal(p, rpy_deg_to_quat(np.array(rpy)))
+        self._move_goal_handle()
+        return notice
+
+    def _show_goal_in_fields(self) -> None:
+        """The goal fields follow the goal (dragged, preset or reset), rounded as the fields show."""
+        s = self.session
+        if s.goal_p is None:
+            return
+        key = (tuple(np.round(s.goal_p, 4)), tuple(np.round(s.goal_q, 4)))
+        if key == self._goal_fields_key:
+            return
+        self._goal_fields_key = key
+        self.goal_pos.value = tuple(float(v) for v in np.round(s.goal_p, 3))
+        self.goal_rpy.value = tuple(float(v) for v in np.round(quat_to_rpy_deg(s.goal_q), 1))
+
     # ================================================================================= handles
     def _build_handles(self) -> None:
         s = self.session
         sc = self.server.scene
-        p, q = s.sim.ee_pose()
-        self.hand_handle = sc.add_transform_controls("/hand_handle", scale=0.18, line_width=3.0,
+        p, q = s.hand_pose()
+        self.hand_handle = sc.add_transform_controls("/hand_handle", scale=0.2, line_width=4.0,
                                                      position=p, wxyz=q, depth_test=False, opacity=0.9)
         gp, gq = (s.goal_p, s.goal_q) if s.goal_p is not None else self._default_goal()
-        self.goal_handle = sc.add_transform_controls("/goal_handle", scale=0.13, line_width=2.0,
-                                                     position=gp, wxyz=gq, depth_test=False, opacity=0.8)
-        self.goal_label = sc.add_label("/goal_handle/label", "goal", position=(0.0, 0.0, 0.05))
+        # Large arrows and rings: grabbed at the first try on a projector.
+        self.goal_handle = sc.add_transform_controls("/goal_handle", scale=0.22, line_width=5.0,
+                                                     position=gp, wxyz=gq, depth_test=False, opacity=1.0,
+                                                     visible=False)
+        self._show_handles()
 
         g = self._guarded
 
@@ -379,8 +645,7 @@ class AppUI:
         demos = self.session.visible_demos()
         if demos:
             return demos[0].p[-1], demos[0].q[-1]
-        p, q = self.session.sim.ee_pose()
-        return p, q
+        return self.session.hand_pose()
 
     def _move_goal_handle(self) -> None:
         s = self.session
@@ -397,6 +662,14 @@ class AppUI:
             self.scene.update_hand_ellipsoid(fr.ee_p, fr.K_p if self.cb_ellipsoids.value else None,
                                              s.train_params["k_p_goal"])
             self.scene.update_push(fr.ee_p, fr.push_force)
+            if fr.mode != self._shown_mode:
+                # Play drags the goal; Record drags the hand.
+                if fr.mode == "playing":
+                    self._drag_target = "Goal"
+                elif fr.mode == "recording":
+                    self._drag_target = "Hand"
+                self._shown_mode = fr.mode
+                self._show_handles()
             if fr.mode in ("playing", "training"):
                 if not self._dragging_handle:
                     self.hand_handle.position = fr.ee_p
@@ -423,26 +696,27 @@ class AppUI:
     def _slow_refresh(self, fr: Frame) -> None:
         s = self.session
         with self.server.atomic():
-            # status line
+            # status box
             rt = s.measured_realtime_factor()
             fps = s.measured_frame_rate()
-            extra = ""
-            if s.mode == "recording":
-                extra = f" — {s.recorder.elapsed:.1f} s, {s.recorder.n_samples} samples"
-            elif s.mode == "training" and s.job is not None:
-                extra = f" — {md(s.job.message)}"
-                self.progress.value = 100.0 * s.job.progress
-            elif s.mode == "playing" and s.playback is not None:
-                extra = f" — {md(s.playback.message)}"
-            self.progress.visible = s.mode == "training"
-            self.status_md.content = f"**Status:** {md(s.status)}"
-            last = list(s.notices)[-6:]
+            activity, progress = s.activity()
+            self.progress.visible = progress is not None
+            if progress is not None:
+                self.progress.value = 100.0 * progress
+            mode = s.mode + (" (paused)" if s.paused else "")
+            extra = (f" — {activity}" if activity else "") + (
+                f" · scene {fps:.0f} Hz, simulation {rt:.2f}x real time, t = {fr.sim_time:.1f} s")
+            self.status_md.content = _status_box(s.status, mode, extra)
+            pause_label = "Resume" if s.paused else "Pause"
+            if self.btn_pause.label != pause_label:
+                self.btn_pause.label = pause_label
+                self.btn_pause.icon = viser.Icon.PLAYER_PLAY if s.paused else viser.Icon.PLAYER_PAUSE
+            last = list(s.notices)[-8:]
             marks = {"info": "ℹ️", "success": "✅", "warning": "⚠️", "error": "❌"}
             self.log_md.content = "\n\n".join(
                 f"{marks[n.level]} {time.strftime('%H:%M:%S', time.localtime(n.wall_time))} {md(n.text)}"
                 for n in reversed(last))
-            self.mode_md.content = (f"Mode: **{s.mode}**{extra}  \nScene {fps:.0f} Hz, simulation "
-                                    f"{rt:.2f}x real time, t = {fr.sim_time:.1f} s")
+            self.legend_md.content = STIFFNESS_LEGEND.format(numbers=self._stiffness_numbers(fr))
             # live paths
             self.scene.draw_path("recording", fr.recording_path, (255, 60, 60))
             tr = self._last_trace = fr.trace
@@ -452,18 +726,24 @@ class AppUI:
             else:
                 self.scene.draw_path("desired", None, (0, 0, 0))
                 self.scene.draw_path("executed", None, (0, 0, 0))
-            if s.mode == "playing" or self._dragging_goal:
-                pass
-            elif s.goal_p is not None and not self._dragging_goal:
+            if s.goal_p is not None and not self._dragging_goal:
                 gp = self.goal_handle.position
                 if np.linalg.norm(np.asarray(gp) - s.goal_p) > 1e-9:
                     self._move_goal_handle()
+                self._show_goal_in_fields()
             self.scene.draw_goal(None if s.goal_p is None else (s.goal_p, s.goal_q), s.learned_goal)
         if fr.revision != self._seen_revision:
             self._seen_revision = fr.revision
             self._refresh_lists()
         self._refresh_prediction()
         self._refresh_teaching()
+
+    def _stiffness_numbers(self, fr: Frame) -> str:
+        """The stiffness commanded at the hand now, in words, for the legend."""
+        if fr.K_p is None:
+            return "*At the hand now: no skill is commanding (press Play).*"
+        lam = np.linalg.eigvalsh(0.5 * (fr.K_p + fr.K_p.T))[::-1]
+        return f"At the hand now: {lam[0]:.0f} / {lam[1]:.0f} / {lam[2]:.0f} N/m (stiffest / middle / softest)."
 
     def _refresh_lists(self) -> None:
         s = self.session
@@ -477,6 +757,8 @@ class AppUI:
         self._uid_of_label = self._labels(demos)
         labels = list(self._uid_of_label) or ["(none)"]
         self.btn_save_again.visible = bool(s.unsaved)
+        self.btn_undo.visible = bool(s.deleted)
+        self._show_handles()
         if tuple(self.demo_dd.options) != tuple(labels):
             current = self.demo_dd.value
             self.demo_dd.options = labels
@@ -525,22 +807,12 @@ class AppUI:
             skill = s.skill
             key = (id(skill), None if s.goal_p is None else tuple(np.round(s.goal_p, 4)),
                    None if s.goal_q is None else tuple(np.round(s.goal_q, 4)), s.start_choice,
-                   bool(self.cb_ellipsoids.value), s.mode == "playing")
-            start = s._start_pose(s.start_choice) if skill is not None else None
-            if start is None and skill is not None:
-                start = s.sim.ee_pose()
-            playing_trace = self._last_trace if s.playback is not None else None
+                   bool(self.cb_ellipsoids.value))
+            start = s.start_pose(s.start_choice) if skill is not None else None
         k_ref = s.train_params["k_p_goal"]
         if skill is None:
             self.scene.draw_path("predicted", None, (0, 0, 0))
             self.scene.draw_ellipsoids(None, None, k_ref)
-            return
-        if key[-1] and playing_trace is not None and len(playing_trace["t"]) > 2:
-            # During playback: ellipsoids along the desired path actually commanded.
-            if self.cb_ellipsoids.value and time.perf_counter() - getattr(self, "_last_ell", 0.0) > 0.5:
-                self._last_ell = time.perf_counter()
-                idx = np.arange(0, len(playing_trace["t"]), 12)
-                self.scene.draw_ellipsoids(playing_trace["p_des"][idx], playing_trace["K_p"][idx], k_ref)
             return
         if key == self._prediction_key or self._prediction_busy:
             return
@@ -552,7 +824,7 @@ class AppUI:
                 pred = predict_path(skill, start[0], start[1])
                 self.scene.draw_path("predicted", pred["p"], (120, 200, 255), thickness=2.0)
                 if self.cb_ellipsoids.value:
-                    idx = np.arange(0, len(pred["p"]), max(len(pred["p"]) // 14, 1))
+                    idx = np.linspace(0, len(pred["p"]) - 1, ELLIPSOIDS_ALONG_PATH).round().astype(int)
                     self.scene.draw_ellipsoids(pred["p"][idx], pred["K_p"][idx], k_ref)
                 else:
                     self.scene.draw_ellipsoids(None, None, k_ref)
@@ -587,9 +859,19 @@ class AppUI:
             self.teaching.show_empty("This skill exposes no SDS-RM model to show")
             self.teach_md.content = "*The trained skill does not expose its SDS-RM models.*"
             return
-        self.teaching.show(data, int(s.train_params["n_components"]))
+        self.teaching.show(data, int(s.train_params["n_components"]), self._skill_demo_colors())
         self.teach_md.content = EXPLANATION.format(part=part, unit=data.unit, gain=data.gain,
                                                    k=int(s.train_params["n_components"]))
+
+    def _skill_demo_colors(self) -> list[tuple[int, int, int]] | None:
+        """The demo list's colour of each demo the skill in memory was trained on, in order."""
+        s = self.session
+        with s.lock:
+            record = s.skill_record
+            index = {d.uid: i for i, d in enumerate(s.demos)}
+        if record is None:
+            return None
+        return [PALETTE[index[d.uid] % len(PALETTE)] if d.uid in index else (128, 128, 128) for d in record.demos]
 
     # ------------------------------------------------------------------------------- plots
     def _update_plots(self, tr: dict[str, np.ndarray]) -> None:
@@ -600,7 +882,26 @@ class AppUI:
         sl = slice(None, None, step)
         pa, pd, qa = tr["p_act"][sl], tr["p_des"][sl], tr["q_act"][sl]
         tt = t[sl]
-        lam = np.linalg.eigvalsh(0.5 * (tr["K_p"][sl] + np.swapaxes(tr["K_p"][sl], -1, -2)))
+        lam = np.linalg.eigvalsh(0.5 * (tr["K_p"][sl] + np.swapaxes(tr["K_p"][sl], -1, -2)))[:, ::-1]
         self.plot_p.data = (tt, pa[:, 0], pa[:, 1], pa[:, 2], pd[:, 0], pd[:, 1], pd[:, 2])
         self.plot_q.data = (tt, qa[:, 0], qa[:, 1], qa[:, 2], qa[:, 3])
         self.plot_k.data = (tt, lam[:, 0], lam[:, 1], lam[:, 2])
+        push, goal = mark_series(tt, self.session.marks_copy(), config.PUSH_SHOWN_S)
+        error_mm = 1000.0 * np.linalg.norm(pa - pd, axis=1)
+        self.plot_events.data = (tt, error_mm, push, goal)
+
+
+def mark_series(t: np.ndarray, marks: list[Any], push_shown_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pushes and goal changes as curves over the plot's times ``t`` (n,).
+
+    Returns the push force (N) while a push is shown, else 0, and the total distance (cm) the
+    goal was moved up to each time (a step at each goal change, so it reads as a mark).
+    """
+    push = np.zeros(len(t))
+    goal = np.zeros(len(t))
+    for m in marks:
+        if m.kind == "push":
+            push[(t >= m.t) & (t <= m.t + push_shown_s)] = m.size
+        elif m.kind == "goal":
+            goal[t >= m.t] += 100.0 * m.size
+    return push, goal

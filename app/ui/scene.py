@@ -23,6 +23,12 @@ PALETTE = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 1
 
 _SPHERE = trimesh.creation.icosphere(subdivisions=2)
 
+#: Semi-axis (m) of a stiffness ellipsoid for the goal stiffness: small enough never to hide the
+#: arm, the same at the hand and along the path (the legend in the GUI says so).
+ELLIPSOID_RADIUS = 0.03
+#: The goal's colour (RGB): the ball and the label at the goal, and the Drag hint in the GUI.
+GOAL_COLOR = (255, 200, 0)
+
 
 def ellipsoid_transforms(K: np.ndarray, *, radius: float = 0.035, k_ref: float = 1000.0, min_radius: float = 0.004) -> tuple[np.ndarray, np.ndarray]:
     """Orientation and semi-axes of stiffness ellipsoids.
@@ -144,10 +150,13 @@ class SceneView:
         self.push_arrow = sc.add_arrows("/push_arrow", np.zeros((1, 2, 3)), (255, 40, 40), shaft_radius=0.008,
                                         head_radius=0.02, head_length=0.04, visible=False)
         self.goal_frame = sc.add_frame("/goal_tangent", axes_length=0.09, axes_radius=0.004,
-                                       origin_radius=0.012, origin_color=(255, 220, 0), visible=False)
+                                       origin_radius=0.012, origin_color=GOAL_COLOR, visible=False)
+        self.goal_ball = sc.add_icosphere("/goal_tangent/ball", radius=0.022, color=GOAL_COLOR, opacity=0.85,
+                                          cast_shadow=False, receive_shadow=False)
+        self.goal_label = sc.add_label("/goal_tangent/label", "GOAL", position=(0.0, 0.0, 0.06))
         self.learned_goal_frame = sc.add_frame("/learned_goal", axes_length=0.05, axes_radius=0.002,
                                                origin_radius=0.006, origin_color=(160, 160, 160), visible=False)
-        self.goal_link = sc.add_line_segments("/goal_shift", np.zeros((1, 2, 3)), (255, 220, 0),
+        self.goal_link = sc.add_line_segments("/goal_shift", np.zeros((1, 2, 3)), GOAL_COLOR,
                                               thickness=2.0, thickness_units="screen", visible=False)
         self._demo_nodes: list[Any] = []
         self._path_nodes: dict[str, Any] = {}
@@ -188,7 +197,7 @@ class SceneView:
         if K_p is None:
             self.hand_ellipsoid.visible = False
             return
-        wxyz, scales = ellipsoid_transforms(K_p, radius=0.08, k_ref=k_ref, min_radius=0.01)
+        wxyz, scales = ellipsoid_transforms(K_p, radius=ELLIPSOID_RADIUS, k_ref=k_ref, min_radius=0.004)
         self.hand_ellipsoid.position = ee_p
         self.hand_ellipsoid.wxyz = wxyz
         self.hand_ellipsoid.scale = tuple(float(s) for s in scales)
@@ -243,12 +252,12 @@ class SceneView:
             if self.ellipsoids is not None:
                 self.ellipsoids.visible = False
             return
-        wxyz, scales = ellipsoid_transforms(K, radius=0.06, k_ref=k_ref, min_radius=0.008)
+        wxyz, scales = ellipsoid_transforms(K, radius=ELLIPSOID_RADIUS, k_ref=k_ref, min_radius=0.004)
         if self.ellipsoids is not None:
             self.ellipsoids.remove()
         self.ellipsoids = self.server.scene.add_batched_meshes_simple(
             "/ellipsoids", _SPHERE.vertices, _SPHERE.faces, wxyz, np.asarray(positions, float),
-            batched_scales=scales, batched_colors=(255, 140, 0), opacity=0.5, cast_shadow=False,
+            batched_scales=scales, batched_colors=(255, 140, 0), opacity=0.35, cast_shadow=False,
             receive_shadow=False, lod="off",
         )
 

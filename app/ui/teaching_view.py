@@ -1,4 +1,5 @@
-"""The teaching view: the goal tangent space of the current skill, drawn beside the table.
+"""The teaching view: the goal tangent space of the current skill, drawn above the table corner,
+out of the robot's reach, so it never mixes with the robot's scene.
 
 Shows the demonstrations and the base trajectories in the learned chart, the learned map
 between them and, during playback, the robot's state and its base state there (see
@@ -15,8 +16,9 @@ import viser
 from app.teaching import TeachingData
 from app.ui.scene import PALETTE, polyline_segments
 
-#: Where the teaching view's origin (the goal of its chart) sits in the robot scene, and its size.
-ORIGIN = np.array([0.45, -0.8, 0.3])
+#: Where the teaching view's origin (the goal of its chart) sits in the robot scene (beyond the
+#: Panda's reach of 0.85 m), and its half size (m).
+ORIGIN = np.array([0.55, -1.0, 0.45])
 HALF_SIZE = 0.2
 
 
@@ -39,15 +41,22 @@ class TeachingView:
             n.remove()
         self._nodes = []
 
-    def _axes(self, title: str) -> None:
+    def _axes(self, title: str, names: tuple[str, str, str] = ("x", "y", "z")) -> None:
+        """Axes with their names at the positive ends, the title above and the origin marked."""
         sc = self.server.scene
         L = HALF_SIZE
         axes = np.array([[[-L, 0, 0], [L, 0, 0]], [[0, -L, 0], [0, L, 0]], [[0, 0, -L], [0, 0, L]]])
         cols = np.array([[[220, 60, 60]] * 2, [[60, 180, 60]] * 2, [[60, 90, 220]] * 2], dtype=np.uint8)
         self._nodes.append(sc.add_line_segments("/teaching/axes", axes, cols, thickness=1.5, thickness_units="screen"))
-        self._nodes.append(sc.add_icosphere("/teaching/origin", radius=0.014, color=(255, 220, 0)))
-        self._nodes.append(sc.add_label("/teaching/title", title, position=(0.0, 0.0, L + 0.06)))
-        self._nodes.append(sc.add_label("/teaching/goal_label", "goal (origin)", position=(0.02, 0.0, -0.04)))
+        for i, name in enumerate(names):
+            end = np.zeros(3)
+            end[i] = L + 0.03
+            self._nodes.append(sc.add_label(f"/teaching/axis{i}", name, position=end))
+        # Not the goal's yellow: this is the origin of a chart, drawn away from the robot.
+        self._nodes.append(sc.add_icosphere("/teaching/origin", radius=0.012, color=(40, 40, 40)))
+        self._nodes.append(sc.add_label("/teaching/title", title, position=(0.0, 0.0, L + 0.09)))
+        self._nodes.append(sc.add_label("/teaching/origin_label", "origin: where the skill ends",
+                                        position=(0.02, 0.0, -0.04)))
 
     def show_empty(self, text: str) -> None:
         """Only the axes and a note."""
@@ -57,17 +66,27 @@ class TeachingView:
         self.state_dot.visible = False
         self.base_dot.visible = False
 
-    def show(self, data: TeachingData, n_components: int) -> None:
-        """Draw one chart's demos, base trajectories and learned map."""
+    def show(self, data: TeachingData, n_components: int,
+             colors: list[tuple[int, int, int]] | None = None) -> None:
+        """Draw one chart's demos, base trajectories and learned map.
+
+        ``colors`` gives each demo's colour (the demo list's); default the palette in order.
+        """
         self._clear()
         self.data = data
         self.factor = HALF_SIZE / max(data.extent, 1e-9)
         sc = self.server.scene
         f = self.factor
-        label = "position" if data.part == "position" else "orientation"
-        self._axes(f"Goal tangent space: {label} ({data.unit}); x{f:.2g}")
+        span = f"{data.extent:.2g} {data.unit}"
+        if data.part == "position":
+            title = f"Position seen from the goal: each axis spans ±{span}"
+            names = ("x (forward)", "y (left)", "z (up)")
+        else:
+            title = f"Orientation seen from the goal: each axis spans ±{span}"
+            names = ("about x", "about y", "about z")
+        self._axes(title, names)
         for i, (b, a, m) in enumerate(zip(data.demos, data.base, data.mapped)):
-            c = PALETTE[i % len(PALETTE)]
+            c = colors[i] if colors is not None and i < len(colors) else PALETTE[i % len(PALETTE)]
             self._nodes.append(sc.add_line_segments(f"/teaching/demo{i}", polyline_segments(f * b), c,
                                                     thickness=3.0, thickness_units="screen"))
             self._nodes.append(sc.add_line_segments(f"/teaching/base{i}", polyline_segments(f * a), (150, 150, 150),

@@ -1,7 +1,5 @@
 """The command line and the app assembly (server, session, UI) without a browser."""
 
-import time
-
 import pytest
 
 from app.main import build_app, main
@@ -133,7 +131,4 @@ def test_a_trained_skill_is_back_after_a_restart_and_managed_in_the_gui(tmp_path
         assert list(ui.skill_dd.options) == ["first (in use)"]
         assert s.play().ok
     finally:
-        deadline = time.monotonic() + JOB_S
-        while ui._prediction_busy and time.monotonic() < deadline:  # the path drawn in the background
-            time.sleep(0.01)
-        app.stop()
+        app.stop()  # waits for the path drawn in the background

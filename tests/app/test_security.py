@@ -20,7 +20,7 @@ from app.main import build_app, default_demos
 from app.origin import allowed_origins, normalise_origin, origin_allowed
 from app.screenshot import free_port
 from app.storage import MAX_DEMOS_PER_BUNDLE, MAX_FILE_BYTES, MAX_SAMPLES, bundle_to_bytes, demo_to_dict
-from app.text import md
+from app.text import html_text, md
 from bounds import JOB_S
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
@@ -106,9 +106,11 @@ def test_script_names_are_text_in_every_markdown(app, name):
     try:
         app.ui._refresh_lists()
         app.ui._slow_refresh(s.frame())
-        for content in (app.ui.demos_md.content, app.ui.status_md.content, app.ui.log_md.content):
+        for content in (app.ui.demos_md.content, app.ui.log_md.content):  # markdown
             assert "<iframe" not in content and "<img" not in content and "](javascript" not in content
         assert md(name) in app.ui.demos_md.content
+        status = app.ui.status_md.content  # HTML: the name is there, escaped, and markup stays text
+        assert "<iframe" not in status and "<img" not in status and html_text(name) in status
     finally:
         s.rename_demo(uid, old)
 
