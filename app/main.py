@@ -47,8 +47,10 @@ class App:
     status_file: Any = None
 
     def status(self) -> dict[str, Any]:
-        """The session's summary with the URL and the number of connected tabs."""
-        return {"url": self.url, "clients": len(self.server.get_clients()), **self.session.summary()}
+        """The session's summary with the URL, the number of connected tabs and their cameras."""
+        clients = list(self.server.get_clients().values())
+        return {"url": self.url, "clients": len(clients), "cameras": [_camera(c.camera) for c in clients],
+                **self.session.summary()}
 
     def stop(self) -> None:
         """Stop the status file, the simulation loop and the server."""
@@ -56,6 +58,17 @@ class App:
             self.status_file.stop()
         self.session.stop_loop()
         self.server.stop()
+
+
+def _camera(camera: Any) -> dict[str, Any] | None:
+    """A tab's camera as JSON: position, look_at, up (m, base frame), vertical fov (rad), aspect;
+    None until the tab has told its camera (viser refuses to read it before)."""
+    try:
+        return {"position": [float(v) for v in camera.position], "look_at": [float(v) for v in camera.look_at],
+                "up": [float(v) for v in camera.up_direction], "fov": float(camera.fov),
+                "aspect": float(camera.aspect)}
+    except AssertionError:
+        return None
 
 
 def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: int = 8080,
@@ -125,6 +138,10 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
               "robot, read every demo and delete them. Use --host 127.0.0.1 unless you mean it.",
               file=sys.stderr, flush=True)
     server = viser.ViserServer(host=host, port=port, verbose=False)
+    if port and server.get_port() != port:
+        # viser moves on to the next free port; tabs open on the old address would never reconnect.
+        print(f"WARNING: port {port} is in use (another sdsrm-app?); this one listens on {server.get_port()}. "
+              "Open tabs of the old address will not reconnect to it.", file=sys.stderr, flush=True)
     install_origin_guard(server, allowed_origins(host, server.get_port(), origins_wanted))
     ui = AppUI(server, session, load_visual_urdf(), scene_objects(the_task.scene))
     server.initial_camera.position = the_task.camera_position

@@ -1079,8 +1079,9 @@ class Session:
 
         Keys: ``mode``, ``demos`` and ``visible_demos`` (counts), ``skill_trained``, ``skill``
         (the name of the skill in memory, or None), ``skill_saved``, ``skills`` (saved skills, count),
-        ``sim_time`` (s), ``hand_position`` (m, base frame), ``frame_rate`` (Hz),
-        ``realtime_factor``, ``notice`` (the last message: ``id``, ``level``, ``text``, or None).
+        ``sim_time`` (s), ``hand_position`` (m, base frame), ``goal_position`` (m) and
+        ``goal_orientation`` (``w, x, y, z``), None before a skill, ``paused``, ``frame_rate`` (Hz), ``realtime_factor``, ``notice`` (the last
+        message: ``id``, ``level``, ``text``, or None).
         """
         with self.lock:
             p, _ = self.sim.ee_pose()
@@ -1095,6 +1096,9 @@ class Session:
                 "skills": len(self.skill_records),
                 "sim_time": float(self.sim.time),
                 "hand_position": [float(v) for v in p],
+                "goal_position": None if self.goal_p is None else [float(v) for v in self.goal_p],
+                "goal_orientation": None if self.goal_q is None else [float(v) for v in self.goal_q],
+                "paused": self.paused,
                 "frame_rate": self.measured_frame_rate(),
                 "realtime_factor": self.measured_realtime_factor(),
                 "notice": None if last is None else {"id": last.id, "level": last.level, "text": last.text},

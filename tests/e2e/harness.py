@@ -92,16 +92,29 @@ class AppProcess:
     """``sdsrm-app`` started in a process of its own, watched through its status file."""
 
     def __init__(self, data: Path, workdir: Path) -> None:
+        self.data = data
+        self.workdir = workdir
         self.status_path = workdir / "status.json"
         self.log_path = workdir / "app.log"
         self.port = free_port()
-        self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in stop()
+        self.waits = Waits(self.describe)
+        self._start()
+
+    def _start(self) -> None:
+        self._log = open(self.log_path, "ab")  # noqa: SIM115 - closed in stop()
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
         self.proc = subprocess.Popen(
-            [*_app_command(), "--port", str(self.port), "--data", str(data), "--status", str(self.status_path)],
-            stdout=self._log, stderr=subprocess.STDOUT, env=env, cwd=workdir,
+            [*_app_command(), "--port", str(self.port), "--data", str(self.data), "--status", str(self.status_path)],
+            stdout=self._log, stderr=subprocess.STDOUT, env=env, cwd=self.workdir,
         )
-        self.waits = Waits(self.describe)
+
+    def restart(self, down_s: float) -> str:
+        """Stop the app, leave it down for ``down_s`` seconds (a slow restart), start it again on
+        the same port and data folder; returns its URL once it is ready."""
+        self.stop()
+        time.sleep(down_s)  # the scenario itself: the server is away this long
+        self._start()
+        return self.wait_ready()
 
     def status(self) -> dict[str, Any] | None:
         """The app's last published status, or None before the first one."""

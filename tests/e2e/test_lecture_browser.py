@@ -1,0 +1,159 @@
+"""End to end, what a teacher needs in front of a class: the common controls fit a 1280x720
+projector, the goal is dragged with the mouse on its handle during playback and the robot goes
+there, and an open tab comes back by itself after the server restarts, with the trained skill.
+
+This module has its own app (``conftest.py``): the last test restarts it.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from app.screenshot import CHROMIUM
+
+pytestmark = pytest.mark.browser
+
+if not os.path.exists(CHROMIUM):
+    pytest.skip(f"{CHROMIUM} is not installed (apt-get install -y chromium); browser tests skipped",
+                allow_module_level=True)
+pytest.importorskip("playwright.sync_api", reason="pip playwright is not installed")
+pytest.importorskip("sdsrm.skill", reason="the learner sdsrm.skill is not available")
+
+from harness import APP_START_S, PAGE_READY_S, ROBOT_MOVES_S, TRAINED_S, UI_REACTION_S  # noqa: E402
+
+PROJECTOR = {"width": 1280, "height": 720}
+#: The app's goal gizmo (app.ui.app_ui): its arrows are this long (m).
+GOAL_GIZMO_SCALE = 0.22
+#: How long the server stays away in the restart test (s): a restart that takes a while.
+SERVER_DOWN_S = float(os.environ.get("SDSRM_E2E_SERVER_DOWN_S", "20"))
+
+
+def _open(open_page, app, errors: list[str]):
+    page = open_page(PROJECTOR)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(app.url)
+    app.waits.locator("the Play button", page.get_by_role("button", name="Play"), PAGE_READY_S)
+    return page
+
+
+def _tab(page, app, name: str) -> None:
+    page.get_by_role("tab", name=name).click()
+    app.waits.locator(f"the {name} tab open", page.get_by_role("tab", name=name, selected=True), UI_REACTION_S)
+
+
+def _inside(page, locator) -> bool:
+    """Whether the element is drawn entirely inside the window (no scrolling needed)."""
+    box = locator.bounding_box()
+    size = page.viewport_size
+    return box is not None and box["y"] >= 0 and box["y"] + box["height"] <= size["height"] and \
+        box["x"] >= 0 and box["x"] + box["width"] <= size["width"]
+
+
+def _train(page, app) -> None:
+    _tab(page, app, "Train")
+    page.get_by_role("checkbox", name="Play after training").uncheck()
+    page.get_by_role("button", name="Train").click()
+    app.waits.locator("the training result", page.get_by_text("Trained:").first, TRAINED_S)
+
+
+def test_the_common_controls_fit_a_projector_without_scrolling(app, open_page):
+    errors: list[str] = []
+    page = _open(open_page, app, errors)
+    wanted = {"Play": ["Play", "Pause", "Stop", "Reset goal"], "Teach": ["Record", "Stop recording", "New skill"],
+              "Train": ["Train"]}
+    for tab, buttons in wanted.items():
+        _tab(page, app, tab)
+        for name in buttons:
+            button = page.get_by_role("button", name=name, exact=True)
+            app.waits.locator(f"the {name} button", button, UI_REACTION_S)
+            assert _inside(page, button), f"{name} ({tab} tab) needs scrolling at 1280x720: {button.bounding_box()}"
+    assert not errors, errors
+
+
+def _project(camera: dict, points: np.ndarray, box: dict) -> np.ndarray:
+    """Pixel coordinates (page) of world points seen by a viser camera drawn in ``box``."""
+    c, look, up = (np.asarray(camera[k], float) for k in ("position", "look_at", "up"))
+    forward = (look - c) / np.linalg.norm(look - c)
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    true_up = np.cross(right, forward)
+    d = np.atleast_2d(points) - c
+    z = d @ forward
+    t = np.tan(camera["fov"] / 2.0)
+    x_ndc = (d @ right) / (z * t * (box["width"] / box["height"]))
+    y_ndc = (d @ true_up) / (z * t)
+    return np.stack([box["x"] + (x_ndc + 1) / 2 * box["width"], box["y"] + (1 - y_ndc) / 2 * box["height"]], axis=1)
+
+
+def _quat_matrix(q) -> np.ndarray:
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def test_the_goal_is_dragged_with_the_mouse_during_playback(app, open_page):
+    errors: list[str] = []
+    page = _open(open_page, app, errors)
+    _train(page, app)
+    _tab(page, app, "Play")
+    page.get_by_role("button", name="Play").click()
+    app.waits.locator("the mode to show playing", page.get_by_text("Mode: playing").first, UI_REACTION_S)
+    app.waits.until("the tab's camera in the status", lambda: any(app.status()["cameras"]), UI_REACTION_S)
+    st = app.status()
+    camera = next(c for c in st["cameras"] if c)
+    goal = np.array(st["goal_position"])
+    box = page.locator("canvas").first.bounding_box()
+    panel_left = page.get_by_role("tab", name="Play").bounding_box()["x"]
+    # The gizmo's axes are those of the goal orientation; grab the cone of the most horizontal
+    # axis that is drawn long on screen, left of the panel, and pull it 6 cm.
+    R = _quat_matrix(st["goal_orientation"])
+    best = None
+    for axis in R.T:  # the gizmo's arrows point along the goal frame's +x, +y, +z
+        grab = goal + 0.88 * GOAL_GIZMO_SCALE * axis
+        target = goal + (0.88 * GOAL_GIZMO_SCALE + 0.06) * axis
+        px = _project(camera, np.stack([goal, grab, target]), box)
+        length = np.linalg.norm(px[2] - px[1])
+        if px[:, 0].max() > panel_left - 10 or length < 15:
+            continue
+        score = length * (1.0 - abs(axis[2]))
+        if best is None or score > best[0]:
+            best = (score, axis, px)
+    assert best is not None, "no axis of the goal gizmo is drawn where the mouse can reach it"
+    _, axis, px = best
+    page.mouse.move(*px[1])
+    page.mouse.down()
+    for s in np.linspace(0.0, 1.0, 12)[1:]:
+        page.mouse.move(*(px[1] + s * (px[2] - px[1])))
+    page.mouse.up()
+
+    def moved() -> bool:
+        return float(np.dot(np.array(app.status()["goal_position"]) - goal, axis)) > 0.04
+
+    app.waits.until("the goal to follow the mouse 4 cm along the dragged arrow", moved, UI_REACTION_S)
+    new_goal = np.array(app.status()["goal_position"])
+    assert np.linalg.norm(new_goal - goal - np.dot(new_goal - goal, axis) * axis) < 0.01  # along that arrow only
+    app.waits.until("the robot to reach the dragged goal",
+                    lambda: np.linalg.norm(np.array(app.status()["hand_position"]) - new_goal) < 0.01, ROBOT_MOVES_S)
+    assert not errors, errors
+
+
+def test_an_open_tab_comes_back_after_a_restart_with_the_skill(app, open_page):
+    errors: list[str] = []
+    page = _open(open_page, app, errors)
+    if not app.status()["skill_trained"]:
+        _train(page, app)
+    assert app.status()["skill_saved"]
+    app.restart(SERVER_DOWN_S)
+    # The page was not reloaded: the message of the new server proves the tab reconnected.
+    app.waits.locator("the reconnected tab to show the restored skill",
+                      page.get_by_text("and the saved skill").first, APP_START_S)
+    assert app.status()["skill_trained"] and app.status()["clients"] >= 1
+    _tab(page, app, "Play")
+    page.get_by_role("button", name="Play").click()
+    app.waits.locator("the restored skill playing", page.get_by_text("Mode: playing").first, UI_REACTION_S)
+    real = [e for e in errors if "WebSocket" not in e]
+    assert not real, real
