@@ -54,7 +54,7 @@ from numpy.typing import ArrayLike
 from .fileio import ModelFileError, atomic_write_bytes, npz_bytes, read_npz
 from .gmm import GaussianMixture
 from .gmr import GMR, checked_gate_dof
-from .manifolds import SPD, Euclidean, Manifold, Product, Sphere, UnitQuaternion
+from .manifolds import Manifold
 from .manifolds.base import Array
 from .preprocess import (
     DemoError,
@@ -94,8 +94,8 @@ MAX_STATE_SCALES = 1e12
 MAX_DEMO_COORD = 1e150
 #: The model file format that :meth:`SDSRM.save` writes and :meth:`SDSRM.load` reads.
 FORMAT_VERSION = 1
-#: Largest manifold dimension and number of Gaussians a model file may declare.
-MAX_FILE_DIM = 1000
+#: Largest number of Gaussians a model file may declare (its manifold's size:
+#: :data:`sdsrm.manifolds.base.MAX_SPEC_SIZE`).
 MAX_FILE_COMPONENTS = 100_000
 
 
@@ -105,30 +105,6 @@ def _cap_norm(v: Array, limit: float) -> tuple[Array, Array]:
     norm = np.sqrt(np.einsum("bi,bi->b", v, v))[:, None]
     over = norm > limit
     return np.where(over, v * (limit / np.maximum(norm, 1e-300)), v), over
-
-
-def _sphere_factors(m: Manifold, ref: Array, x: Array) -> list[tuple[Sphere, Array, Array]]:
-    """``(factor, ref part, x part)`` for each sphere factor of ``m``."""
-    if isinstance(m, Sphere):
-        return [(m, ref, x)]
-    if isinstance(m, Product):
-        return [(f, r, p) for f, r, p in zip(m.factors, m._split(ref), m._split(x)) if isinstance(f, Sphere)]
-    return []
-
-
-#: ``cos(pi - ANTIPODE_MARGIN)``: on a sphere, ``angle(x, ref) > pi - ANTIPODE_MARGIN`` is
-#: ``x . ref < _ANTIPODE_COS |x| |ref|`` (one dot product instead of a distance).
-_ANTIPODE_COS = float(np.cos(np.pi - ANTIPODE_MARGIN))
-
-
-def _near_antipode(ref: Array, x: Array) -> Array:
-    """Whether the angle between ``x`` and ``ref`` (shapes ``(..., n+1)``) exceeds ``pi - ANTIPODE_MARGIN``.
-
-    Also true at the exact antipode, where ``Sphere.log`` returns zero; false for NaN.
-    """
-    dot = np.einsum("...i,...i->...", x, ref)
-    norms = np.sqrt(np.einsum("...i,...i->...", x, x) * np.einsum("...i,...i->...", ref, ref))
-    return dot < _ANTIPODE_COS * norms
 
 
 @contextlib.contextmanager
@@ -159,39 +135,6 @@ def model_file_errors(source: str) -> Iterator[None]:
 
 class NotFittedError(ValueError):
     """A method that needs a fitted model was called before :meth:`SDSRM.fit`."""
-
-
-def manifold_to_spec(manifold: Manifold) -> dict[str, object]:
-    """A JSON-able description of a manifold (for saving)."""
-    if isinstance(manifold, UnitQuaternion):
-        return {"type": "UnitQuaternion"}
-    if isinstance(manifold, Product):
-        return {"type": "Product", "factors": [manifold_to_spec(f) for f in manifold.factors]}
-    for cls in (Sphere, SPD, Euclidean):
-        if isinstance(manifold, cls):
-            return {"type": cls.__name__, "n": manifold.n}  # type: ignore[attr-defined]
-    raise ValueError(f"cannot save a model on {manifold!r}")
-
-
-def manifold_from_spec(spec: object, depth: int = 0) -> Manifold:
-    """Inverse of :func:`manifold_to_spec`; ``ValueError`` for anything it did not write."""
-    if not isinstance(spec, dict):
-        raise ValueError(f"a manifold spec must be a JSON object, got {spec!r}")
-    kind = spec.get("type")
-    if kind == "UnitQuaternion":
-        return UnitQuaternion()
-    if kind == "Product":
-        factors = spec.get("factors")
-        if depth > 0 or not isinstance(factors, list) or len(factors) < 2:
-            raise ValueError(f"a Product spec needs a list of at least two factors (not nested), got {factors!r}")
-        return Product(*[manifold_from_spec(f, depth + 1) for f in factors])
-    table = {"Sphere": Sphere, "SPD": SPD, "Euclidean": Euclidean}
-    if kind not in table:
-        raise ValueError(f"unknown manifold type {kind!r}; expected one of {sorted(table) + ['Product', 'UnitQuaternion']}")
-    n = whole_number(spec.get("n"), f"the size n of {kind}")
-    if n > MAX_FILE_DIM:
-        raise ValueError(f"{kind}({n}) is larger than {MAX_FILE_DIM}")
-    return table[kind](n)
 
 
 class SDSRM:
@@ -504,7 +447,7 @@ class SDSRM:
     def _check_not_antipodal(self, ref: Array, named_points: list[tuple[str, Array]], centre: str) -> None:
         """Raise if a point is antipodal to ``ref`` on a sphere factor (the map there is undefined)."""
         for name, p in named_points:
-            if any(bool(_near_antipode(r, x)) for _, r, x in _sphere_factors(self.manifold, ref, p)):
+            if bool(np.any(self.manifold.near_cut_locus(ref, p, ANTIPODE_MARGIN))):
                 raise ValueError(f"{name} is antipodal to the {centre}; the logarithmic map is undefined there")
 
     def _check_fitted(self) -> None:
@@ -588,22 +531,18 @@ class SDSRM:
             self._check_bounded(c, bounded)
         m = self.manifold
         ref = self._goal if self.tangent_space == "goal" else self._origin
-        if isinstance(m, Sphere) and x.ndim == 1:
-            # One point (the reproduction loop): the test of _near_antipode on Python floats.
-            if float(x.dot(ref)) >= _ANTIPODE_COS * (float(x.dot(x)) * float(ref.dot(ref))) ** 0.5:
-                return c
-        parts = _sphere_factors(m, ref[None], x.reshape(-1, *m.point_shape))
-        if parts:
-            bad = np.logical_or.reduce([_near_antipode(r, p) for _, r, p in parts])
-            if bad.any():
-                angle = np.max([np.atleast_1d(f.dist(r, p)) for f, r, p in parts], axis=0)
-                j = int(np.argmax(bad))
-                where = f"{what} {index}, sample {j}" if index is not None else f"{what} {j}"
-                centre = "goal" if self.tangent_space == "goal" else "base point of the fixed tangent space"
-                raise ValueError(
-                    f"{where} is antipodal to the {centre} (angle {angle[j]:.6f} rad); the logarithmic "
-                    "map is undefined there"
-                )
+        bad = m.near_cut_locus(ref, x, ANTIPODE_MARGIN)
+        if bad.any():
+            bad = bad.reshape(-1)
+            j = int(np.argmax(bad))
+            x_j = x.reshape(-1, *m.point_shape)[j]
+            angle = max(float(f.dist(r, p)) for (f, r), (_, p) in zip(m.parts(ref), m.parts(x_j)) if f.near_cut_locus(r, p, ANTIPODE_MARGIN))
+            where = f"{what} {index}, sample {j}" if index is not None else f"{what} {j}"
+            centre = "goal" if self.tangent_space == "goal" else "base point of the fixed tangent space"
+            raise ValueError(
+                f"{where} is antipodal to the {centre} (angle {angle:.6f} rad); the logarithmic "
+                "map is undefined there"
+            )
         return c
 
     def checked_state(self, x: object, name: str = "x") -> Array:
@@ -861,7 +800,7 @@ class SDSRM:
         config = {
             "format": "sdsrm-model",
             "version": FORMAT_VERSION,
-            "manifold": manifold_to_spec(self.manifold),
+            "manifold": self.manifold.to_spec(),
             "n_components": self.n_components,
             "gain": self.gain,
             "tangent_space": self.tangent_space,
@@ -920,7 +859,7 @@ class SDSRM:
         config = _config_entry(data, prefix + "config", "sdsrm-model", "an sdsrm model")
         spec = config.get("manifold")
         try:
-            manifold = manifold_from_spec(spec)
+            manifold = Manifold.from_spec(spec)
         except ValueError as exc:
             raise ValueError(f"bad manifold in '{prefix}config': {exc}") from None
         model = cls(

@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .manifolds import SPD, Manifold, Product, Sphere, UnitQuaternion, quat_from_matrix
+from .manifolds import SPD, Manifold, Product, Sphere, quat_continuous, quat_from_matrix
 from .manifolds.base import Array
 
 #: A unit quaternion (or sphere point) whose norm differs from 1 by more than this is rejected;
@@ -156,26 +156,8 @@ def checked_point(manifold: Manifold, x: object, name: str, error: type[ValueErr
     return _checked_points(manifold, arr[None], lambda j: name, error=error)[0]
 
 
-def make_quaternions_continuous(q: ArrayLike) -> Array:
-    """Make a quaternion sequence sign-continuous.
-
-    Parameters
-    ----------
-    q : array, shape (L, 4)
-
-    Returns
-    -------
-    array, shape (L, 4)
-        A copy in which every ``q_{t+1}`` with ``q_t . q_{t+1} < 0`` is negated (relative to the
-        already-corrected ``q_t``); ``q_0`` is kept.
-    """
-    q = np.array(q, dtype=float, copy=True)
-    if q.ndim != 2 or q.shape[1] != 4:
-        raise ValueError(f"quaternions must have shape (L, 4), got {q.shape}")
-    dots = np.sum(q[1:] * q[:-1], axis=1)
-    # The sign of sample t relative to sample 0 is the parity of the sign changes before it.
-    flips = np.concatenate([[1.0], np.cumprod(np.where(dots < 0.0, -1.0, 1.0))])
-    return q * flips[:, None]
+#: Sign continuity of a quaternion sequence (:func:`sdsrm.manifolds.quat_continuous`).
+make_quaternions_continuous = quat_continuous
 
 
 def quaternions_from_matrices(rot: ArrayLike) -> Array:
@@ -333,8 +315,8 @@ def _checked_points(
     products are checked factor by factor (``what`` names the factor in the message);
     ``where(j)`` names sample ``j``."""
     if isinstance(manifold, Product):
-        parts = manifold._split(d)
-        return manifold._join([_checked_points(f, p, where, f" ({f!r} part)", error) for f, p in zip(manifold.factors, parts)])
+        parts = manifold.split(d)
+        return manifold.join([_checked_points(f, p, where, f" ({f!r} part)", error) for f, p in zip(manifold.factors, parts)])
     if isinstance(manifold, Sphere):
         norms = np.linalg.norm(d, axis=1)
         off = np.abs(norms - 1.0) > UNIT_NORM_TOLERANCE
@@ -358,24 +340,7 @@ def _checked_points(
 def consistent_quaternions(manifold: Manifold, demos: Sequence[Array], reference: Array | None = None) -> list[Array]:
     """Unit quaternions (also a product's quaternion factors) made sign-continuous within each
     demo, and each demo put in the hemisphere of ``reference`` by its end (``q`` and ``-q`` are
-    one rotation); default reference: the first demo's end. Other manifolds are returned unchanged."""
-    out = [make_continuous(manifold, d) for d in demos]
-    ref = out[0][-1] if reference is None else reference
-    return [_same_hemisphere(manifold, d, ref) for d in out]
-
-
-def _same_hemisphere(m: Manifold, demo: Array, ref: Array) -> Array:
-    if isinstance(m, UnitQuaternion):
-        return demo if np.dot(demo[-1], ref) >= 0 else -demo
-    if isinstance(m, Product):
-        return m._join([_same_hemisphere(f, d, r) for f, d, r in zip(m.factors, m._split(demo), m._split(ref))])
-    return demo
-
-
-def make_continuous(manifold: Manifold, demo: Array) -> Array:
-    """Sign-continuous unit quaternions in ``demo`` (also in the quaternion factors of products)."""
-    if isinstance(manifold, UnitQuaternion):
-        return make_quaternions_continuous(demo)
-    if isinstance(manifold, Product):
-        return manifold._join([make_continuous(f, p) for f, p in zip(manifold.factors, manifold._split(demo))])
-    return demo
+    one rotation); default reference: the first demo's end. Other manifolds are returned unchanged
+    (:meth:`sdsrm.manifolds.Manifold.make_continuous`)."""
+    ref = manifold.make_continuous(demos[0])[-1] if reference is None else reference
+    return [manifold.make_continuous(d, ref) for d in demos]

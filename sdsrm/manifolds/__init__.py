@@ -6,6 +6,7 @@ from .euclidean import Euclidean
 from .quaternion import (
     UnitQuaternion,
     quat_conjugate,
+    quat_continuous,
     quat_exp,
     quat_from_matrix,
     quat_log,
@@ -27,6 +28,7 @@ __all__ = [
     "sym_function",
     "quat_multiply",
     "quat_conjugate",
+    "quat_continuous",
     "quat_exp",
     "quat_log",
     "quat_from_matrix",

@@ -12,17 +12,28 @@ Conventions, written once:
   of :mod:`sdsrm` only ever sees coordinates, so it is the same for every manifold.
 * Where several arrays stand for one thing (``q`` and ``-q`` are one rotation), :meth:`canonical`
   picks the one nearest a reference point; a model applies it, with its goal as the reference,
-  to every state that enters it.
+  to every state that enters it, and :meth:`make_continuous` picks them along a trajectory.
+* A manifold describes itself as a JSON-able *spec* (:meth:`to_spec`); :meth:`Manifold.from_spec`
+  rebuilds it from the registry of spec types, which each concrete class joins by naming its
+  ``spec_type``.
 """
 
 from __future__ import annotations
 
+import math
+import numbers
 from abc import ABC, abstractmethod
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
+
+#: Largest size ``n`` a manifold spec may declare (specs come from files).
+MAX_SPEC_SIZE = 1000
+#: The concrete manifold classes by their ``spec_type`` (filled as the classes are defined).
+_SPEC_TYPES: dict[str, type[Manifold]] = {}
 
 
 class Manifold(ABC):
@@ -38,8 +49,68 @@ class Manifold(ABC):
 
     point_shape: tuple[int, ...]
     dim: int
+    #: The ``"type"`` of this class's spec; a class that sets it joins the registry of
+    #: :meth:`from_spec` (subclasses that do not set it are not saved as themselves).
+    spec_type: ClassVar[str | None] = None
     #: Largest deviation from the manifold that :meth:`belongs` accepts by default.
     default_atol: float = 1e-8
+
+    def __init_subclass__(cls, **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        kind = cls.__dict__.get("spec_type")
+        if kind is not None:
+            _SPEC_TYPES[kind] = cls
+
+    # ---------------------------------------------------------------------------- specs
+    def to_spec(self) -> dict[str, object]:
+        """A JSON-able description of this manifold, e.g. ``{"type": "Sphere", "n": 2}``.
+
+        :meth:`from_spec` rebuilds an equal manifold from it.
+
+        Raises
+        ------
+        ValueError
+            For a class without a registered ``spec_type`` of its own.
+        """
+        if type(self).__dict__.get("spec_type") is None:
+            raise ValueError(f"{self!r} has no spec: {type(self).__name__} does not set spec_type")
+        return {"type": self.spec_type}
+
+    @staticmethod
+    def from_spec(spec: object) -> Manifold:
+        """The manifold described by ``spec`` (a dict from :meth:`to_spec`).
+
+        Raises
+        ------
+        ValueError
+            Naming what is wrong: not a dict, an unknown type (listing the known ones), or bad
+            fields for that type.
+        """
+        if not isinstance(spec, dict):
+            raise ValueError(f"a manifold spec must be a JSON object, got {spec!r}")
+        kind = spec.get("type")
+        cls = _SPEC_TYPES.get(kind) if isinstance(kind, str) else None
+        if cls is None:
+            raise ValueError(f"unknown manifold type {kind!r}; expected one of {sorted(_SPEC_TYPES)}")
+        return cls._from_spec_fields(spec)
+
+    @classmethod
+    def _from_spec_fields(cls, spec: dict[str, object]) -> Manifold:
+        """This class built from the fields of ``spec`` (its type already checked)."""
+        return cls()
+
+    @staticmethod
+    def _spec_size(spec: dict[str, object]) -> int:
+        """The size ``n`` of a spec: a whole number from 1 to :data:`MAX_SPEC_SIZE`."""
+        kind = spec.get("type")
+        n = spec.get("n")
+        real = isinstance(n, numbers.Real) and not isinstance(n, bool)
+        if not (real and math.isfinite(float(n)) and float(n).is_integer() and float(n) >= 1):  # type: ignore[arg-type]
+            raise ValueError(f"the size n of {kind} must be a whole number >= 1, got {n!r}")
+        size = int(n)  # type: ignore[arg-type]
+        if size > MAX_SPEC_SIZE:
+            raise ValueError(f"{kind}({size}) is larger than {MAX_SPEC_SIZE}")
+        return size
 
     # ----------------------------------------------------------------------------- maps
     @abstractmethod
@@ -156,6 +227,57 @@ class Manifold(ABC):
         array, shape (..., *point_shape)
         """
         return np.asarray(x, dtype=float)
+
+    def make_continuous(self, X: ArrayLike, reference: ArrayLike | None = None) -> Array:
+        """A trajectory with each sample the representative nearest the sample before it.
+
+        Where every point has one representative this is a copy of ``X``;
+        :class:`~sdsrm.manifolds.UnitQuaternion` flips signs so that ``q_t . q_{t+1} >= 0``,
+        a :class:`~sdsrm.manifolds.Product` does so factor by factor.
+
+        Parameters
+        ----------
+        X : array, shape (L, *point_shape)
+        reference : array, shape point_shape, optional
+            If given, the whole trajectory is then taken in the representation whose last
+            sample is nearest ``reference`` (a demonstration on the side of its goal).
+
+        Returns
+        -------
+        array, shape (L, *point_shape)
+        """
+        return np.array(X, dtype=float, copy=True)
+
+    def parts(self, x: ArrayLike) -> list[tuple[Manifold, Array]]:
+        """``(factor, part of x)`` for each factor: ``[(self, x)]`` but for products.
+
+        Parameters
+        ----------
+        x : array, shape (..., *point_shape)
+
+        Returns
+        -------
+        list of (Manifold, array of shape (..., *factor.point_shape))
+        """
+        return [(self, np.asarray(x, dtype=float))]
+
+    def near_cut_locus(self, base: ArrayLike, x: ArrayLike, margin: float) -> NDArray[np.bool_]:
+        """Whether ``x`` lies within ``margin`` (rad) of where ``Log_base`` is undefined.
+
+        Nowhere here (``log`` is defined everywhere); on spheres near the antipode of ``base``,
+        on products near that of a sphere factor. False for NaN.
+
+        Parameters
+        ----------
+        base, x : array, shape (..., *point_shape)
+        margin : float
+
+        Returns
+        -------
+        array of bool, shape (...)
+        """
+        shape = np.broadcast_shapes(np.shape(base), np.shape(x))
+        return np.zeros(shape[: len(shape) - len(self.point_shape)], dtype=bool)
 
     def belongs(self, x: ArrayLike, atol: float | None = None) -> NDArray[np.bool_]:
         """Whether each point lies on the manifold within ``atol``; shape ``(...)``."""

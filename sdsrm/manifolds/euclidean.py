@@ -13,6 +13,8 @@ from .base import Array, Manifold
 class Euclidean(Manifold):
     """The Euclidean space ``R^n``; points and tangent vectors have shape ``(..., n)``."""
 
+    spec_type = "Euclidean"
+
     def __init__(self, n: int) -> None:
         if int(n) < 1:
             raise ValueError(f"Euclidean dimension must be >= 1, got {n}")
@@ -54,6 +56,13 @@ class Euclidean(Manifold):
 
     def identity(self) -> Array:
         return np.zeros(self.n)
+
+    def to_spec(self) -> dict[str, object]:
+        return {"type": self.spec_type, "n": self.n}
+
+    @classmethod
+    def _from_spec_fields(cls, spec: dict[str, object]) -> Manifold:
+        return cls(cls._spec_size(spec))
 
     def __repr__(self) -> str:
         return f"Euclidean({self.n})"

@@ -11,13 +11,15 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from .base import Array, Manifold
 
 
 class Product(Manifold):
     """The product of two or more manifolds; points have shape ``(..., sum of factor sizes)``."""
+
+    spec_type = "Product"
 
     def __init__(self, *factors: Manifold) -> None:
         if len(factors) < 2:
@@ -34,14 +36,24 @@ class Product(Manifold):
         self.default_atol = max(f.default_atol for f in factors)
 
     # ---------------------------------------------------------------------- plumbing
-    def _split(self, x: ArrayLike) -> list[Array]:
-        """Factor points (or tangent vectors) in their own shapes."""
+    def split(self, x: ArrayLike) -> list[Array]:
+        """The factors' points (or tangent vectors) of ``x``, each in its own shape.
+
+        Parameters
+        ----------
+        x : array, shape (..., point_shape[0])
+
+        Returns
+        -------
+        list of array, shape (..., *factor.point_shape), one per factor
+        """
         x = np.asarray(x, dtype=float)
         parts = np.split(x, self._point_split, axis=-1)
         return [p.reshape(*x.shape[:-1], *f.point_shape) for p, f in zip(parts, self.factors)]
 
-    def _join(self, parts: list[Array]) -> Array:
-        """Concatenate factor points (or tangent vectors), each flattened."""
+    def join(self, parts: list[Array]) -> Array:
+        """The inverse of :meth:`split`: factor points (or tangent vectors), each flattened and
+        concatenated; shape ``(..., point_shape[0])``, the leading axes broadcast."""
         flat = []
         for p, f in zip(parts, self.factors):
             p = np.asarray(p, dtype=float)
@@ -50,18 +62,32 @@ class Product(Manifold):
 
     def _map(self, fn: Callable[..., Array], *args: ArrayLike) -> list[Array]:
         """``fn`` (a Manifold method) applied factor by factor to the split arguments."""
-        split = [self._split(a) for a in args]
+        split = [self.split(a) for a in args]
         return [getattr(f, fn.__name__)(*(s[i] for s in split)) for i, f in enumerate(self.factors)]
+
+    def parts(self, x: ArrayLike) -> list[tuple[Manifold, Array]]:
+        return list(zip(self.factors, self.split(x)))
+
+    # ---------------------------------------------------------------------------- specs
+    def to_spec(self) -> dict[str, object]:
+        return {"type": self.spec_type, "factors": [f.to_spec() for f in self.factors]}
+
+    @classmethod
+    def _from_spec_fields(cls, spec: dict[str, object]) -> Manifold:
+        factors = spec.get("factors")
+        if not isinstance(factors, list) or len(factors) < 2 or any(_is_product_spec(f) for f in factors):
+            raise ValueError(f"a Product spec needs a list of at least two factors (not nested), got {factors!r}")
+        return cls(*[Manifold.from_spec(f) for f in factors])
 
     # ---------------------------------------------------------------------------- maps
     def exp(self, base: ArrayLike, v: ArrayLike) -> Array:
-        return self._join(self._map(Manifold.exp, base, v))
+        return self.join(self._map(Manifold.exp, base, v))
 
     def log(self, base: ArrayLike, x: ArrayLike) -> Array:
-        return self._join(self._map(Manifold.log, base, x))
+        return self.join(self._map(Manifold.log, base, x))
 
     def transport(self, src: ArrayLike, dst: ArrayLike, v: ArrayLike) -> Array:
-        return self._join(self._map(Manifold.transport, src, dst, v))
+        return self.join(self._map(Manifold.transport, src, dst, v))
 
     def inner(self, base: ArrayLike, u: ArrayLike, v: ArrayLike) -> Array:
         return sum(self._map(Manifold.inner, base, u, v))
@@ -74,36 +100,49 @@ class Product(Manifold):
 
     def from_coords(self, base: ArrayLike, c: ArrayLike) -> Array:
         cs = np.split(np.asarray(c, dtype=float), self._coord_split, axis=-1)
-        bs = self._split(base)
-        return self._join([f.from_coords(b, ci) for f, b, ci in zip(self.factors, bs, cs)])
+        bs = self.split(base)
+        return self.join([f.from_coords(b, ci) for f, b, ci in zip(self.factors, bs, cs)])
 
     def log_coords(self, base: ArrayLike, x: ArrayLike) -> Array:
         return _concat(self._map(Manifold.log_coords, base, x))
 
     def exp_coords(self, base: ArrayLike, c: ArrayLike) -> Array:
         cs = np.split(np.asarray(c, dtype=float), self._coord_split, axis=-1)
-        bs = self._split(base)
-        return self._join([f.exp_coords(b, ci) for f, b, ci in zip(self.factors, bs, cs)])
+        bs = self.split(base)
+        return self.join([f.exp_coords(b, ci) for f, b, ci in zip(self.factors, bs, cs)])
 
     # -------------------------------------------------------------------------- checks
     def violation(self, x: ArrayLike) -> Array:
         return np.maximum.reduce(self._map(Manifold.violation, x))
 
     def projection(self, x: ArrayLike) -> Array:
-        return self._join(self._map(Manifold.projection, x))
+        return self.join(self._map(Manifold.projection, x))
 
     def describe_violation(self, x: ArrayLike) -> str:
-        off = [f"{f!r} part: {f.describe_violation(p)}" for f, p in zip(self.factors, self._split(x)) if not f.violation(p) <= f.default_atol]
+        off = [f"{f!r} part: {f.describe_violation(p)}" for f, p in zip(self.factors, self.split(x)) if not f.violation(p) <= f.default_atol]
         return "; ".join(off) or super().describe_violation(x)
 
     def canonical(self, base: ArrayLike, x: ArrayLike) -> Array:
-        return self._join(self._map(Manifold.canonical, base, x))
+        return self.join(self._map(Manifold.canonical, base, x))
+
+    def make_continuous(self, X: ArrayLike, reference: ArrayLike | None = None) -> Array:
+        parts = self.split(X)
+        refs: list[Array | None] = [None] * len(self.factors) if reference is None else list(self.split(reference))
+        return self.join([f.make_continuous(p, r) for f, p, r in zip(self.factors, parts, refs)])
+
+    def near_cut_locus(self, base: ArrayLike, x: ArrayLike, margin: float) -> NDArray[np.bool_]:
+        near = [f.near_cut_locus(b, p, margin) for f, b, p in zip(self.factors, self.split(base), self.split(x))]
+        return np.logical_or.reduce(near)
 
     def identity(self) -> Array:
-        return self._join([f.identity() for f in self.factors])
+        return self.join([f.identity() for f in self.factors])
 
     def __repr__(self) -> str:
         return "Product(" + ", ".join(repr(f) for f in self.factors) + ")"
+
+
+def _is_product_spec(spec: object) -> bool:
+    return isinstance(spec, dict) and spec.get("type") == Product.spec_type
 
 
 def _concat(parts: list[Array]) -> Array:

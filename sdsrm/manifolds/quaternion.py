@@ -15,7 +15,7 @@ quaternion enters the model: the representative nearest the goal
 (:meth:`UnitQuaternion.canonical`, ``q . g >= 0``) for starts, measured orientations, the
 points of :meth:`~sdsrm.SDSRM.velocity` and :meth:`~sdsrm.SDSRM.step`, and a new goal (on the
 side of the training goal); a start at ``-g`` is the goal. Demonstrations are made
-sign-continuous (:func:`sdsrm.preprocess.make_quaternions_continuous`) and each is taken, as a
+sign-continuous (:func:`quat_continuous`, :meth:`UnitQuaternion.make_continuous`) and each is taken, as a
 whole, in the hemisphere of the goal, so a demonstration that turns further than 180 degrees
 keeps its way round; reproductions always take the short way (at most 180 degrees).
 
@@ -35,7 +35,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .base import Array
+from .base import Array, Manifold
 from .sphere import Sphere, _norm, _sinc
 
 Floats = Sequence[float]  # one point as Python floats (``ndarray.tolist()``)
@@ -200,6 +200,34 @@ def quat_to_matrix(q: ArrayLike) -> Array:
     )
 
 
+def quat_continuous(q: ArrayLike, previous: ArrayLike | None = None) -> Array:
+    """A quaternion sequence made sign-continuous: ``q_t . q_{t+1} >= 0``.
+
+    Parameters
+    ----------
+    q : array, shape (L, 4) or (4,)
+        Quaternions ``(w, x, y, z)`` in time order; one quaternion as shape ``(4,)``.
+    previous : array, shape (4,), optional
+        The sample before ``q_0`` (a stream's last one): ``q_0`` is then taken nearest it;
+        without it ``q_0`` is kept.
+
+    Returns
+    -------
+    array, same shape as ``q``
+        A copy in which every ``q_{t+1}`` with ``q_t . q_{t+1} < 0`` is negated (relative to the
+        already-corrected ``q_t``).
+    """
+    q = np.array(q, dtype=float, copy=True)
+    if q.ndim not in (1, 2) or q.shape[-1] != 4:
+        raise ValueError(f"quaternions must have shape (L, 4) or (4,), got {q.shape}")
+    seq = q.reshape(-1, 4)
+    dots = np.sum(seq[1:] * seq[:-1], axis=1)
+    first = -1.0 if previous is not None and float(np.dot(seq[0], np.asarray(previous, dtype=float))) < 0.0 else 1.0
+    # The sign of sample t relative to sample 0 is the parity of the sign changes before it.
+    flips = first * np.concatenate([[1.0], np.cumprod(np.where(dots < 0.0, -1.0, 1.0))])
+    return (seq * flips[:, None]).reshape(q.shape)
+
+
 class UnitQuaternion(Sphere):
     """Unit quaternions ``(w, x, y, z)``; points ``(..., 4)``, coordinates ``(..., 3)``.
 
@@ -207,8 +235,17 @@ class UnitQuaternion(Sphere):
     trivialisation ``Log_g(q) = log(q * conj(g))``).
     """
 
+    spec_type = "UnitQuaternion"
+
     def __init__(self) -> None:
         super().__init__(3)
+
+    def to_spec(self) -> dict[str, object]:
+        return {"type": self.spec_type}
+
+    @classmethod
+    def _from_spec_fields(cls, spec: dict[str, object]) -> Manifold:
+        return cls()
 
     def basis(self, x: ArrayLike) -> Array:
         """Orthonormal basis ``(0, e_i) * x`` of ``T_x S^3``; shape ``(..., 4, 3)``."""
@@ -245,6 +282,16 @@ class UnitQuaternion(Sphere):
         x = np.asarray(x, dtype=float)
         dot = np.einsum("...i,...i->...", x, np.asarray(base, dtype=float))
         return np.where((dot < 0.0)[..., None], -x, x)
+
+    def make_continuous(self, X: ArrayLike, reference: ArrayLike | None = None) -> Array:
+        """:func:`quat_continuous` of ``X`` (shape ``(L, 4)``), then negated as a whole if its
+        last sample is on the far side of ``reference`` (``q_L . reference < 0``)."""
+        q = quat_continuous(X)
+        if q.ndim != 2:
+            raise ValueError(f"a quaternion trajectory must have shape (L, 4), got {q.shape}")
+        if reference is not None and float(np.dot(q[-1], np.asarray(reference, dtype=float))) < 0.0:
+            q = -q
+        return q
 
     def identity(self) -> Array:
         return np.array([1.0, 0.0, 0.0, 0.0])

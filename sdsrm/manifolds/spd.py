@@ -87,6 +87,7 @@ class SPD(Manifold):
     """SPD(n) with the affine-invariant metric; points ``(..., n, n)``, coordinates Mandel."""
 
     default_atol = 1e-8
+    spec_type = "SPD"
 
     def __init__(self, n: int) -> None:
         if int(n) < 1:
@@ -164,6 +165,13 @@ class SPD(Manifold):
 
     def identity(self) -> Array:
         return np.eye(self.n)
+
+    def to_spec(self) -> dict[str, object]:
+        return {"type": self.spec_type, "n": self.n}
+
+    @classmethod
+    def _from_spec_fields(cls, spec: dict[str, object]) -> Manifold:
+        return cls(cls._spec_size(spec))
 
     def __repr__(self) -> str:
         return f"SPD({self.n})"

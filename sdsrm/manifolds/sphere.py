@@ -8,9 +8,10 @@ orthonormal basis given by the columns of a reflection that maps the north pole
 from __future__ import annotations
 
 import math
+import operator
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from .base import Array, Manifold
 
@@ -32,6 +33,7 @@ class Sphere(Manifold):
     """
 
     default_atol = 1e-6  # unit norm to 1e-6: round-off of data from elsewhere passes
+    spec_type = "Sphere"
 
     def __init__(self, n: int) -> None:
         if int(n) < 1:
@@ -110,6 +112,21 @@ class Sphere(Manifold):
     def from_coords(self, base: ArrayLike, c: ArrayLike) -> Array:
         return np.einsum("...ij,...j->...i", self.basis(base), np.asarray(c, dtype=float))
 
+    def near_cut_locus(self, base: ArrayLike, x: ArrayLike, margin: float) -> NDArray[np.bool_]:
+        """Whether the angle between ``x`` and ``base`` exceeds ``pi - margin`` (the antipode,
+        where :meth:`log` returns zero, included; false for NaN); shape ``(...)``."""
+        cos_limit = math.cos(math.pi - margin)
+        if type(x) is np.ndarray and type(base) is np.ndarray and x.ndim == 1 and base.ndim == 1:
+            # One point (a model's reproduction loop): Python floats.
+            xl, bl = x.tolist(), base.tolist()
+            dot = sum(map(operator.mul, xl, bl))
+            return np.bool_(dot < cos_limit * math.sqrt(sum(map(operator.mul, xl, xl)) * sum(map(operator.mul, bl, bl))))
+        x = np.asarray(x, dtype=float)
+        b = np.asarray(base, dtype=float)
+        dot = np.einsum("...i,...i->...", x, b)
+        norms = np.sqrt(np.einsum("...i,...i->...", x, x) * np.einsum("...i,...i->...", b, b))
+        return dot < cos_limit * norms
+
     # ------------------------------------------------------------------------- checks
     def violation(self, x: ArrayLike) -> Array:
         x = np.asarray(x, dtype=float)
@@ -133,6 +150,13 @@ class Sphere(Manifold):
         north = np.zeros(self.n + 1)
         north[-1] = 1.0
         return north
+
+    def to_spec(self) -> dict[str, object]:
+        return {"type": self.spec_type, "n": self.n}
+
+    @classmethod
+    def _from_spec_fields(cls, spec: dict[str, object]) -> Manifold:
+        return cls(cls._spec_size(spec))
 
     def __repr__(self) -> str:
         return f"Sphere({self.n})"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -18,6 +20,7 @@ from sdsrm.manifolds import (
     mandel,
     mandel_inverse,
     quat_conjugate,
+    quat_continuous,
     quat_exp,
     quat_from_matrix,
     quat_log,
@@ -175,3 +178,140 @@ def test_mean_of_symmetric_points_is_the_centre() -> None:
     spd = SPD(2)
     a, b = np.diag([2.0, 1.0]), np.diag([0.5, 4.0])
     assert np.allclose(spd.mean(np.stack([a, b])), np.diag([1.0, 2.0]), atol=1e-10)
+
+
+# ------------------------------------------------- what each manifold knows about itself
+@pytest.mark.parametrize("m", MANIFOLDS, ids=IDS)
+def test_spec_round_trips_through_json(m: Manifold) -> None:
+    spec = m.to_spec()
+    rebuilt = Manifold.from_spec(json.loads(json.dumps(spec)))
+    assert type(rebuilt) is type(m) and repr(rebuilt) == repr(m)
+    assert rebuilt.to_spec() == spec
+
+
+@settings(max_examples=30, deadline=None)
+@given(n=st.integers(1, 12), kind=st.sampled_from([Euclidean, Sphere, SPD]))
+def test_spec_of_every_size_round_trips(n: int, kind: type) -> None:
+    m = kind(n)
+    assert repr(Manifold.from_spec(m.to_spec())) == repr(m)
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ([1, 2], "must be a JSON object"),
+        ({"type": "Torus"}, r"unknown manifold type 'Torus'; expected one of \['Euclidean', 'Product', 'SPD', 'Sphere', 'UnitQuaternion'\]"),
+        ({"type": "Sphere", "n": 0}, "the size n of Sphere must be a whole number >= 1, got 0"),
+        ({"type": "SPD", "n": 2.5}, "the size n of SPD must be a whole number"),
+        ({"type": "Euclidean", "n": True}, "the size n of Euclidean must be a whole number"),
+        ({"type": "Euclidean", "n": 10**9}, r"Euclidean\(1000000000\) is larger than 1000"),
+        ({"type": "Product", "factors": [{"type": "UnitQuaternion"}]}, "at least two factors"),
+        ({"type": "Product", "factors": [{"type": "Product", "factors": []}, {"type": "UnitQuaternion"}]}, "not nested"),
+    ],
+)
+def test_from_spec_names_what_is_wrong(spec: object, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        Manifold.from_spec(spec)
+
+
+def test_a_subclass_without_its_own_spec_type_has_no_spec() -> None:
+    class Plane(Manifold):  # only what to_spec needs
+        exp = log = transport = inner = to_coords = from_coords = violation = identity = None  # type: ignore[assignment]
+
+    with pytest.raises(ValueError, match="does not set spec_type"):
+        Plane().to_spec()
+
+
+@pytest.mark.parametrize("m", MANIFOLDS, ids=IDS)
+@settings(max_examples=30, deadline=None)
+@given(cs=arrays(np.float64, (3, 7), elements=st.floats(-1.0, 1.0, allow_nan=False)))
+def test_parts_and_split_rebuild_the_point(m: Manifold, cs: np.ndarray) -> None:
+    xs = np.stack([_point(m, c) for c in cs])
+    parts = m.parts(xs)
+    if isinstance(m, Product):
+        assert [f for f, _ in parts] == list(m.factors)
+        assert _close(m.join(m.split(xs)), xs, 0.0)
+        assert all(_close(p, s, 0.0) for (_, p), s in zip(parts, m.split(xs)))
+    else:
+        assert len(parts) == 1 and parts[0][0] is m and _close(parts[0][1], xs, 0.0)
+    for f, p in parts:
+        assert p.shape == (3, *f.point_shape)
+
+
+def _other_representative(m: Manifold, x: np.ndarray) -> np.ndarray:
+    """Another array for the same point where there is one (``-q`` for quaternion parts)."""
+    if isinstance(m, Product):
+        return m.join([_other_representative(f, p) for f, p in m.parts(x)])
+    return -x if isinstance(m, UnitQuaternion) else x
+
+
+@pytest.mark.parametrize("m", MANIFOLDS, ids=IDS)
+@settings(max_examples=40, deadline=None)
+@given(c1=coords, c2=coords)
+def test_canonical_is_the_nearest_representative(m: Manifold, c1: np.ndarray, c2: np.ndarray) -> None:
+    base, x = _point(m, c1), _point(m, c2)
+    other = _other_representative(m, x)
+    for rep in (x, other):
+        chosen = m.canonical(base, rep)
+        assert _close(m.canonical(base, chosen), chosen, 0.0)  # idempotent
+        assert m.dist(base, chosen) <= min(m.dist(base, x), m.dist(base, other)) + 1e-12
+        assert _close(m.canonical(x, chosen), x, 0.0)  # the same point as x
+
+
+@pytest.mark.parametrize("m", MANIFOLDS, ids=IDS)
+@settings(max_examples=40, deadline=None)
+@given(
+    cs=arrays(np.float64, (8, 7), elements=st.floats(-0.3, 0.3, allow_nan=False)),
+    flips=arrays(np.bool_, 8),
+    cref=coords,
+)
+def test_make_continuous_picks_neighbouring_representatives(m: Manifold, cs: np.ndarray, flips: np.ndarray, cref: np.ndarray) -> None:
+    path = np.stack([_point(m, c) for c in np.cumsum(cs, axis=0)])
+    scrambled = np.stack([_other_representative(m, x) if f else x for x, f in zip(path, flips)])
+    out = m.make_continuous(scrambled)
+    assert out.shape == path.shape and out is not scrambled
+    for t in range(len(out)):
+        assert _close(m.canonical(scrambled[t], out[t]), scrambled[t], 0.0)  # the same points
+    for t in range(len(out) - 1):
+        assert _close(m.canonical(out[t], out[t + 1]), out[t + 1], 0.0)  # each nearest the one before
+    assert _close(m.make_continuous(out), out, 0.0)
+    # the first sample is kept; with a reference the whole path turns so its end is nearest it
+    assert _close(out[0], scrambled[0], 0.0)
+    ref = _point(m, cref)
+    turned = m.make_continuous(scrambled, ref)
+    assert _close(m.canonical(ref, turned[-1]), turned[-1], 0.0)
+    for t in range(len(out) - 1):
+        assert _close(m.canonical(turned[t], turned[t + 1]), turned[t + 1], 0.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(cs=arrays(np.float64, (10, 3), elements=st.floats(-0.3, 0.3, allow_nan=False)), flips=arrays(np.bool_, 10))
+def test_quat_continuous_undoes_sign_flips(cs: np.ndarray, flips: np.ndarray) -> None:
+    q = quat_exp(np.cumsum(cs, axis=0))
+    scrambled = np.where(flips[:, None], -q, q)
+    signs = np.where(flips[0], -1.0, 1.0)
+    assert _close(quat_continuous(scrambled), signs * q, 0.0)
+    assert _close(quat_continuous(scrambled, previous=q[0] if flips[0] else -q[0]), -signs * q, 0.0)
+    # one quaternion of a stream: the representative nearest the previous sample
+    assert _close(quat_continuous(scrambled[3], previous=q[2]), q[3], 0.0)
+    with pytest.raises(ValueError, match=r"shape \(L, 4\) or \(4,\)"):
+        quat_continuous(np.zeros((5, 3)))
+
+
+@pytest.mark.parametrize("m", MANIFOLDS, ids=IDS)
+@settings(max_examples=40, deadline=None)
+@given(c1=coords, c2=coords)
+def test_near_cut_locus_only_at_antipodes_of_sphere_parts(m: Manifold, c1: np.ndarray, c2: np.ndarray) -> None:
+    base, x = _point(m, c1), _point(m, c2)  # at most MAX_NORM < pi - margin apart
+    assert not m.near_cut_locus(base, x, 1e-6)
+    assert not m.near_cut_locus(base, base, 1e-6)
+    batch = m.near_cut_locus(np.stack([base, base]), np.stack([x, base]), 1e-6)
+    assert batch.shape == (2,) and not batch.any()
+    antipode = m.join([-b if isinstance(f, Sphere) else b for f, b in m.parts(base)]) if isinstance(m, Product) else -base
+    has_sphere_part = any(isinstance(f, Sphere) for f, _ in m.parts(base))
+    if has_sphere_part:
+        assert m.near_cut_locus(base, antipode, 1e-6)
+        assert m.near_cut_locus(np.stack([base, base]), np.stack([x, antipode]), 1e-6).tolist() == [False, True]
+    elif isinstance(m, Euclidean):
+        assert not m.near_cut_locus(base, antipode, 1e-6)
+    assert not m.near_cut_locus(base, np.full(m.point_shape, np.nan), 1e-6)

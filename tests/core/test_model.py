@@ -22,7 +22,7 @@ def _fit(m: Manifold, **kw) -> tuple[SDSRM, list[np.ndarray]]:
 
 def _assert_on_manifold(m: Manifold, path: np.ndarray) -> None:
     if isinstance(m, Product):
-        for f, part in zip(m.factors, m._split(path)):
+        for f, part in zip(m.factors, m.split(path)):
             _assert_on_manifold(f, part)
         return
     flat = path.reshape(-1, *m.point_shape)
