@@ -13,11 +13,9 @@ import threading
 
 import numpy as np
 
-from sdsrm.manifolds import UnitQuaternion
+from sdsrm.manifolds import quat_continuous
 
 from app.storage import Demo
-
-_ROTATIONS = UnitQuaternion()
 
 
 class RecordingTooShort(ValueError):
@@ -100,7 +98,7 @@ class Recorder:
                 return False
             q = np.asarray(q, dtype=float)
             if self._q:
-                q = _ROTATIONS.canonical(self._q[-1], q)  # sign-continuous: the same rotation
+                q = quat_continuous(q, previous=self._q[-1])  # the same rotation, nearest the last sample
             self._t.append(float(t_sim))
             self._p.append(np.array(p, dtype=float))
             self._q.append(q.copy())

@@ -15,8 +15,8 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from sdsrm.manifolds import Euclidean, UnitQuaternion
-from sdsrm.preprocess import interpolate, make_quaternions_continuous
+from sdsrm.manifolds import Euclidean, UnitQuaternion, quat_continuous
+from sdsrm.preprocess import interpolate
 
 from app.storage import Demo
 
@@ -79,7 +79,7 @@ def prepare_demos(
         tt = np.minimum(np.arange(n) * dt, t0[-1])
         tt[-1] = t0[-1]
         positions.append(interpolate(Euclidean(3), t0, d.p, tt))
-        orientations.append(interpolate(UnitQuaternion(), t0, make_quaternions_continuous(d.q), tt))
+        orientations.append(interpolate(UnitQuaternion(), t0, quat_continuous(d.q), tt))
     return positions, orientations, dt
 
 

@@ -14,6 +14,8 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from sdsrm.manifolds import quat_continuous
+
 from .controller import CartesianImpedanceController, _check_vec
 from .panda import (
     ARM_JOINT_NAMES,
@@ -198,8 +200,7 @@ class PandaSim:
             mujoco.mju_mat2Quat(q, self.data.site_xmat[self._site])
             # Keep the sign continuous along the motion (recordings need it): at the home pose
             # w = 0, where a "w >= 0" rule would flip the quaternion at random.
-            if q @ self._last_q < 0.0:
-                q = -q
+            q = quat_continuous(q, previous=self._last_q)
             self._last_q[:] = q
             return p, q
 
