@@ -60,6 +60,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from sdsrm.bench.plots import pyplot
 from sdsrm.manifolds import quat_conjugate, quat_log, quat_multiply
 from sdsrm.skill import PoseSkill
 
@@ -502,10 +503,7 @@ def save_drilling_plots(results: DrillingResults, out_dir: str | Path) -> list[P
     list of Path
         The files written.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

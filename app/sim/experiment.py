@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from sdsrm.bench.plots import pyplot
 from sdsrm.skill import PoseSkill
 
 from .panda import STACK_GOAL_P, STACK_GOAL_Q
@@ -318,10 +319,7 @@ def save_plots(results: StackingResults, out_dir: str | Path) -> list[Path]:
     list of Path
         The files written.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

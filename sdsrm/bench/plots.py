@@ -13,7 +13,12 @@ from numpy.typing import NDArray
 Array = NDArray[np.float64]
 
 
-def _pyplot() -> Any:
+def pyplot() -> Any:
+    """``matplotlib.pyplot`` with the Agg backend: figures go to files, never to a window.
+
+    Every figure of the benchmark and of ``sdsrm-sim`` is drawn through it. matplotlib is
+    imported here, on first use, so importing a module that plots does not need it.
+    """
     import matplotlib
 
     matplotlib.use("Agg", force=True)
@@ -52,7 +57,7 @@ def plot_motion_grid(
     Path
         The file written.
     """
-    plt = _pyplot()
+    plt = pyplot()
     names = list(demos)
     ncol = min(6, max(1, len(names)))
     nrow = math.ceil(len(names) / ncol)
@@ -116,7 +121,7 @@ def plot_sphere_comparison(
     errors : mapping of label to float, optional
         RMSE shown in each panel title.
     """
-    plt = _pyplot()
+    plt = pyplot()
     labels = list(repros)
     fig = plt.figure(figsize=(4.2 * len(labels), 4.8))
     for k, lab in enumerate(labels):
@@ -157,7 +162,7 @@ def plot_efficiency(
     scale : float
         Coordinates are divided by this before plotting.
     """
-    plt = _pyplot()
+    plt = pyplot()
     ncol = min(6, max(1, len(panels)))
     nrow = math.ceil(len(panels) / ncol)
     height = 2.5 * nrow + 0.6

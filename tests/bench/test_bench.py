@@ -189,3 +189,13 @@ def test_perf_runs_and_reports_what_it_measured(tmp_path: Path, capsys: pytest.C
     assert "velocity(x), one point" in text and "C kernels (sdsrm._native)" in text
     if "numpy_velocity" in res:  # the C kernels ran, with the numpy code as the baseline
         assert "x faster than numpy" in text
+
+
+def test_pyplot_draws_to_files_only() -> None:
+    import matplotlib
+
+    from sdsrm.bench.plots import pyplot
+
+    plt = pyplot()
+    assert plt is __import__("matplotlib.pyplot").pyplot
+    assert matplotlib.get_backend().lower() == "agg"

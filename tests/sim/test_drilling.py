@@ -157,3 +157,13 @@ def test_mujoco_applies_the_drill_torque() -> None:
     np.testing.assert_allclose(sim.data.xfrc_applied[hand], [0, 0, 0, 0, 0, 3.0], atol=1e-12)
     sim.step(600)
     np.testing.assert_allclose(sim.data.xfrc_applied[hand], 0.0)
+
+
+def test_plots_are_written_with_the_agg_backend(results: DrillingResults, tmp_path) -> None:
+    import matplotlib
+
+    from app.sim.drilling import save_drilling_plots
+
+    written = save_drilling_plots(results, tmp_path)
+    assert written and all(p.is_file() and p.stat().st_size > 0 for p in written)
+    assert matplotlib.get_backend().lower() == "agg"

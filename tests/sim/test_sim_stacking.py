@@ -111,3 +111,12 @@ def test_stiffness_is_spd_along_the_motion_and_k_identity_at_the_goal(skill: Pos
             assert np.linalg.eigvalsh(K).min() > 0
     np.testing.assert_allclose(poses[-1].K_p, 1000.0 * np.eye(3), atol=10.0)
     np.testing.assert_allclose(poses[-1].K_o, 150.0 * np.eye(3), atol=1.5)
+
+
+def test_plots_of_a_short_run_are_written(sim: PandaSim, skill: PoseSkill, demos: StackingDemos, tmp_path) -> None:
+    from app.sim.experiment import StackingResults, save_plots
+
+    run = execute(sim, skill, RUNS["original"], demos.joints[0][0], duration_s=0.5)
+    written = save_plots(StackingResults(demos=demos, skill=skill, runs={"original": run}, settings={}), tmp_path)
+    assert sorted(p.name for p in written) == ["stack_original.png", "stack_paths_3d.png"]
+    assert all(p.stat().st_size > 0 for p in written)
