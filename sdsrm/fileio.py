@@ -21,7 +21,7 @@ import secrets
 import zipfile
 import zlib
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
@@ -115,7 +115,7 @@ def _fsync_folder(folder: Path) -> None:
 def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
     """The bytes of an uncompressed ``.npz`` archive of ``arrays`` (as :func:`numpy.savez` writes it)."""
     buf = io.BytesIO()
-    np.savez(buf, **arrays)
+    np.savez(buf, **arrays)  # type: ignore[arg-type]  # numpy types **kwds as its bool option
     return buf.getvalue()
 
 
@@ -201,7 +201,7 @@ def _read_members(name: str, archive: zipfile.ZipFile, max_array_bytes: int, max
     return out
 
 
-def _npy_header(name: str, member: str, fh: io.BufferedIOBase) -> tuple[tuple[int, ...], np.dtype]:
+def _npy_header(name: str, member: str, fh: IO[bytes]) -> tuple[tuple[int, ...], np.dtype]:
     """Shape and dtype from the header of one ``.npy`` member, refusing anything but plain arrays."""
     try:
         version = np.lib.format.read_magic(fh)

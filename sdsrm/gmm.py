@@ -92,7 +92,7 @@ class GaussianMixture:
             raise ValueError(f"n_components must be >= 1, got {n_components}")
         reg_arr = np.asarray(reg, dtype=float)
         if reg_arr.ndim == 0 and not reg_arr >= 0.0:
-            raise ValueError(f"reg must be >= 0, got {reg}")
+            raise ValueError(f"reg must be >= 0, got {float(reg_arr):g}")
         if reg_arr.ndim not in (0, 2):
             raise ValueError(f"reg must be a number or a (D, D) matrix, got shape {reg_arr.shape}")
         self.n_components = int(n_components)

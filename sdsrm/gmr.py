@@ -214,6 +214,7 @@ class GMR:
         fast = self._native_predict(flat, with_jacobian=True)
         if fast is not None:
             y, jac = fast
+            assert jac is not None  # computed: with_jacobian
             return y.reshape(*x.shape[:-1], self.d_out), jac.reshape(*x.shape[:-1], self.d_out, self.d_in)
         h, pd, yk = self._terms(flat)
         y = np.einsum("bk,bki->bi", h, yk)

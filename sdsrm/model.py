@@ -46,7 +46,7 @@ import math
 import time
 from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -236,7 +236,7 @@ class SDSRM:
         self.tangent_space: TangentSpace = tangent_space
         self.inverse: Inverse = inverse
         several = isinstance(reg, (tuple, list, np.ndarray)) and np.ndim(reg) == 1
-        regs = tuple(reg) if several else (reg,)
+        regs: tuple[object, ...] = tuple(reg) if isinstance(reg, (tuple, list, np.ndarray)) and several else (reg,)
         if len(regs) == 0:
             raise ValueError("reg must be a non-negative number or a tuple of them, got an empty tuple")
         checked_regs = tuple(real_number(r, "reg", lower=0.0) for r in regs)
@@ -326,7 +326,7 @@ class SDSRM:
             )
         durations = [(len(c) - 1) * dt for c in coords]
         # The fastest the teacher moved (chart units/s): a reference for speed limits (PoseSkill).
-        self.max_demo_speed_ = max(float(np.max(np.linalg.norm(np.diff(c, axis=0), axis=1))) for c in coords) / dt
+        self.max_demo_speed_: float | None = max(float(np.max(np.linalg.norm(np.diff(c, axis=0), axis=1))) for c in coords) / dt
         k = self.gain if self.gain is not None else float(np.log(1.0 / BASE_DECAY_AT_END) / np.mean(durations))
         self.gain_ = float(k)
         self.dt_ = float(dt)
@@ -354,11 +354,11 @@ class SDSRM:
             data = data[::stride]
         starts = np.stack([c[0] for c in coords])
         n_max = max(len(c) for c in coords)
-        best = None
-        self.reg_scores_ = {}
+        best: tuple[float, float, tuple[Array, Array, Array], int] | None = None
+        self.reg_scores_: dict[float, float] = {}
         pinned = {self.n_components - 1: np.zeros(2 * d)}
         means_init = GaussianMixture(self.n_components, seed=self.seed).initial_means(data, pinned)
-        for reg in (self.reg,) if np.isscalar(self.reg) else self.reg:
+        for reg in self.reg if isinstance(self.reg, tuple) else (self.reg,):
             reg_matrix = self.identity_reg * np.block([[eye, eye], [eye, eye]]) + reg * np.eye(2 * d)
             # Later candidates start from the first one's means and need fewer EM iterations.
             em_iters = self.max_iter if best is None else max(1, self.max_iter // 3)
@@ -367,7 +367,7 @@ class SDSRM:
             means_init = gmm.means_
             self.reg_ = float(reg)
             self._set_mixture(*self._with_background(gmm.weights_, gmm.means_, gmm.covariances_))
-            if np.isscalar(self.reg):
+            if not isinstance(self.reg, tuple):
                 break
             # Several regularisers: keep the one that reproduces the demonstrations best (RMSE of
             # the closed-loop rollouts from their starts, in the chart). Small ones fit well-spread
@@ -380,7 +380,7 @@ class SDSRM:
             if math.isfinite(err) and self._mixture_is_finite() and (best is None or err < best[0]):
                 best = (err, float(reg), (self.weights_, self.means_, self.covariances_), gmm.n_iter_)
         self.n_iter_ = gmm.n_iter_
-        if not np.isscalar(self.reg):
+        if isinstance(self.reg, tuple):
             if best is None:
                 raise ValueError(
                     f"fitting failed: for every regulariser {list(self.reg)} the mixture or its reproduction "
@@ -930,7 +930,7 @@ def _describe(exc: BaseException) -> str:
     return str(exc)
 
 
-def _config_entry(data: dict[str, Array], key: str, kind: str, what: str) -> dict[str, object]:
+def _config_entry(data: dict[str, Array], key: str, kind: str, what: str) -> dict[str, Any]:
     """The JSON object stored as text under ``key``, checked to be of format ``kind``."""
     if key not in data:
         raise ValueError(f"not {what} file (no '{key}' entry)")
@@ -949,7 +949,8 @@ def _config_entry(data: dict[str, Array], key: str, kind: str, what: str) -> dic
     return config
 
 
-def _field(config: dict[str, object], key: str) -> object:
+def _field(config: dict[str, Any], key: str) -> Any:
+    """The JSON value ``config[key]`` (of any JSON type: the code that receives it checks it)."""
     if key not in config:
         raise ValueError(f"the config has no {key!r} field")
     return config[key]

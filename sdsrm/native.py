@@ -10,11 +10,13 @@ install time) the numpy code runs. ``SDSRM_NATIVE=0`` in the environment, or
 
 from __future__ import annotations
 
+import importlib
 import os
 from types import ModuleType
 
+_native: ModuleType | None
 try:
-    from . import _native
+    _native = importlib.import_module("sdsrm._native")
 except ImportError:  # pragma: no cover - depends on the install
     _native = None
 

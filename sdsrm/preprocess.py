@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import TypeGuard
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -33,7 +34,7 @@ class DemoError(ValueError):
 
 
 # ----------------------------------------------------------------------- scalar arguments
-def _is_real_scalar(value: object) -> bool:
+def _is_real_scalar(value: object) -> TypeGuard[numbers.Real | np.ndarray]:
     if isinstance(value, (bool, np.bool_)):
         return False  # True is an int to Python, never a meaningful number here
     if isinstance(value, numbers.Real):
@@ -60,7 +61,7 @@ def real_number(value: object, name: str, *, lower: float = -math.inf, strict: b
         Naming the argument, the range and the value given.
     """
     if _is_real_scalar(value):
-        f = float(value)  # type: ignore[arg-type]
+        f = float(value)
         if math.isfinite(f) and (f > lower if strict else f >= lower) and f <= upper:
             return f
     if lower == 0.0 and upper == math.inf:
@@ -82,9 +83,9 @@ def positive_number(value: object, name: str) -> float:
 def whole_number(value: object, name: str, *, lower: int = 1) -> int:
     """``value`` as an int if it is a whole number ``>= lower`` (ints, or floats such as ``10.0``)."""
     if _is_real_scalar(value):
-        f = float(value)  # type: ignore[arg-type]
+        f = float(value)
         if math.isfinite(f) and f.is_integer() and f >= lower:
-            return int(value) if isinstance(value, numbers.Integral) else int(f)  # type: ignore[arg-type]
+            return int(value) if isinstance(value, numbers.Integral) else int(f)
     raise ValueError(f"{name} must be a whole number >= {lower}, got {value!r}")
 
 
@@ -302,8 +303,13 @@ def validate_demos(manifold: Manifold, demos: Iterable[ArrayLike]) -> list[Array
         if np.any(bad):
             j = int(np.argmax(bad))
             raise DemoError(f"demo {i}, sample {j} contains NaN or inf")
-        out.append(_checked_points(manifold, d, lambda j, i=i: f"demo {i}, sample {j}"))
+        out.append(_checked_points(manifold, d, _sample_namer(i)))
     return out
+
+
+def _sample_namer(demo: int) -> Callable[[int], str]:
+    """Names sample ``j`` of demo ``demo`` for a message."""
+    return lambda j: f"demo {demo}, sample {j}"
 
 
 def _checked_points(

@@ -28,7 +28,7 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -68,7 +68,7 @@ STILL_ANGLE_RAD = 1e-3
 #: gates), against 0.21 m/s demonstrated; the angular one from 6.5 rad/s (floor) to 0.87 rad/s
 #: (0.51 demonstrated); the largest step with the moved rack from 58 to 5.5 and 4.7 mm. On LASA
 #: the floor costs accuracy (0.023 -> 0.028), so these are not SDSRM's defaults.
-MOTION_OPTIONS: dict[str, float] = {"gate_floor": 0.003, "background_weight": 0.0, "gate_dof": 30.0}
+MOTION_OPTIONS: dict[str, Any] = {"gate_floor": 0.003, "background_weight": 0.0, "gate_dof": 30.0}
 #: The desired pose never moves faster than this many times the fastest demonstration (per
 #: system, chart speed): a safety net for wherever the map is still steep. With
 #: :data:`MOTION_OPTIONS` the 60 starts of ``sdsrm-sim far-starts`` stay under it (0.42 m/s and
@@ -143,7 +143,7 @@ class PoseSkill:
         k_o_min: float = 10.0,
         gain: float | None = None,
         seed: int = 0,
-        motion_options: dict[str, float] | None = None,
+        motion_options: dict[str, Any] | None = None,
         speed_limit_factor: float | None = SPEED_LIMIT_FACTOR,
     ) -> None:
         self.n_components = whole_number(n_components, "n_components")
@@ -204,7 +204,7 @@ class PoseSkill:
             if len(p) != len(q):
                 raise DemoError(f"demo {i} has {len(p)} positions but {len(q)} orientations")
         ori = consistent_quaternions(UnitQuaternion(), ori)
-        kw = dict(gain=self.gain, seed=self.seed, **self.motion_options)
+        kw: dict[str, Any] = dict(gain=self.gain, seed=self.seed, **self.motion_options)
         # A system the teacher never moved (say, the orientation) only holds its goal.
         moves_p = max(float(np.max(np.linalg.norm(p - p[-1], axis=1))) for p in pos) > STILL_DISTANCE_M
         moves_q = max(float(np.max(UnitQuaternion().dist(q, q[-1][None]))) for q in ori) > STILL_ANGLE_RAD / 2
@@ -228,7 +228,7 @@ class PoseSkill:
         # Stiffness profiles from the time-aligned demonstrations (eqs. 22-24).
         t = time.perf_counter()
         n_aligned = int(round(np.mean([len(p) for p in pos])))
-        dt_aligned = dt * (np.mean([len(p) for p in pos]) - 1) / (n_aligned - 1)
+        dt_aligned = dt * (float(np.mean([len(p) for p in pos])) - 1) / (n_aligned - 1)
         p_al = np.stack([resample(Euclidean(3), p, n_aligned) for p in pos])
         q_al = np.stack([resample(UnitQuaternion(), q, n_aligned) for q in ori])
         g_q = self.orientation_model.goal_
@@ -428,8 +428,9 @@ def _named(name: str, fn: Callable[..., T], *args: object) -> T:
 
 def _checked_part(check: Callable[[object, str], Array], name: str, x: object, shape: tuple[int, ...]) -> Array:
     """``check(x, name)`` for one pose part of exactly ``shape`` (a skill is not batched)."""
-    if np.shape(x) != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {np.shape(x)}")
+    given = np.shape(cast(ArrayLike, x))  # any object has a shape (0-d for a non-array)
+    if given != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {given}")
     return check(x, name)
 
 

@@ -94,17 +94,17 @@ class Translations:
 
     def forward_with_jacobian(self, z: ArrayLike) -> tuple[Array, Array]:
         """``Phi(z)`` and its Jacobian; shapes ``(..., d)`` and ``(..., d, d)``."""
-        z = np.asarray(z, dtype=float)
-        dim = z.shape[-1]
-        jac = np.broadcast_to(np.eye(dim), (*z.shape[:-1], dim, dim)).copy()
+        y = np.asarray(z, dtype=float)
+        dim = y.shape[-1]
+        jac = np.broadcast_to(np.eye(dim), (*y.shape[:-1], dim, dim)).copy()
         for c, v, rho, beta in zip(self.centres, self.directions, self.rho, self.beta):
-            d = z - c
+            d = y - c
             w = rho * np.exp(-(beta**2) * np.einsum("...i,...i->...", d, d))
             grad = (-2.0 * beta**2 * w)[..., None] * d  # gradient of rho k(z)
             # J_j = I + v grad^T; the chain rule multiplies on the left.
             jac = jac + v[:, None] * np.einsum("...i,...ij->...j", grad, jac)[..., None, :]
-            z = z + w[..., None] * v
-        return z - self.offset, jac
+            y = y + w[..., None] * v
+        return y - self.offset, jac
 
     def inverse(self, x: ArrayLike, tol: float = 1e-13, max_iter: int = 60) -> Array:
         """``Phi^-1(x)`` by undoing the translations one by one, each a 1-D monotone root.

@@ -46,12 +46,15 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
-from typing import Any, ClassVar, cast
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..manifolds import SPD, Euclidean, Manifold, UnitQuaternion
+
+if TYPE_CHECKING:
+    from ..model import Mode
 
 Array = NDArray[np.float64]
 
@@ -191,7 +194,7 @@ class SDSRMMethod(Method):
         x0 = np.asarray(x0s, dtype=float)
         if self.rollout.startswith("eq11"):
             return euler_eq11(self.model_, x0, n_steps, dt, self.rollout, self.manifold.projection)
-        mode = "open_loop" if self.rollout == "open-loop" else "closed_loop"
+        mode: Mode = "open_loop" if self.rollout == "open-loop" else "closed_loop"
         return np.asarray(self.model_.rollout(x0, int(n_steps), dt, mode=mode))
 
 

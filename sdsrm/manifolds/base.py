@@ -21,7 +21,6 @@ Conventions, written once:
 from __future__ import annotations
 
 import math
-import numbers
 from abc import ABC, abstractmethod
 from typing import ClassVar
 
@@ -104,10 +103,11 @@ class Manifold(ABC):
         """The size ``n`` of a spec: a whole number from 1 to :data:`MAX_SPEC_SIZE`."""
         kind = spec.get("type")
         n = spec.get("n")
-        real = isinstance(n, numbers.Real) and not isinstance(n, bool)
-        if not (real and math.isfinite(float(n)) and float(n).is_integer() and float(n) >= 1):  # type: ignore[arg-type]
+        # JSON numbers are ints or floats; True is an int to Python, never a size here.
+        whole = isinstance(n, (int, float)) and not isinstance(n, bool) and math.isfinite(n) and float(n).is_integer()
+        if not (whole and isinstance(n, (int, float)) and n >= 1):
             raise ValueError(f"the size n of {kind} must be a whole number >= 1, got {n!r}")
-        size = int(n)  # type: ignore[arg-type]
+        size = int(n)
         if size > MAX_SPEC_SIZE:
             raise ValueError(f"{kind}({size}) is larger than {MAX_SPEC_SIZE}")
         return size

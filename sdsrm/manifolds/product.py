@@ -8,6 +8,7 @@ is the sum of the factors' metrics.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
 import numpy as np
@@ -90,7 +91,7 @@ class Product(Manifold):
         return self.join(self._map(Manifold.transport, src, dst, v))
 
     def inner(self, base: ArrayLike, u: ArrayLike, v: ArrayLike) -> Array:
-        return sum(self._map(Manifold.inner, base, u, v))
+        return functools.reduce(np.add, self._map(Manifold.inner, base, u, v))
 
     def dist(self, x: ArrayLike, y: ArrayLike) -> Array:
         return np.sqrt(sum(d**2 for d in self._map(Manifold.dist, x, y)))

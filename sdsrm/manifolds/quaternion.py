@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 import operator
 from collections.abc import Sequence
+from typing import TypeGuard
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -70,7 +71,7 @@ _PURE = np.eye(4)[1:]
 _TINY = 1e-300
 
 
-def _is_single(a: object, size: int) -> bool:
+def _is_single(a: object, size: int) -> TypeGuard[Array]:
     """Whether ``a`` is one float array of shape ``(size,)`` (the Python-float fast path)."""
     return type(a) is np.ndarray and a.shape == (size,) and a.dtype == np.float64
 

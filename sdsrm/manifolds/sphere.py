@@ -120,7 +120,7 @@ class Sphere(Manifold):
             # One point (a model's reproduction loop): Python floats.
             xl, bl = x.tolist(), base.tolist()
             dot = sum(map(operator.mul, xl, bl))
-            return np.bool_(dot < cos_limit * math.sqrt(sum(map(operator.mul, xl, xl)) * sum(map(operator.mul, bl, bl))))
+            return np.array(dot < cos_limit * math.sqrt(sum(map(operator.mul, xl, xl)) * sum(map(operator.mul, bl, bl))))
         x = np.asarray(x, dtype=float)
         b = np.asarray(base, dtype=float)
         dot = np.einsum("...i,...i->...", x, b)
