@@ -11,6 +11,9 @@
   the given limits. Whatever is wrong with a file that exists, it raises :class:`ModelFileError`
   naming the file and the problem; a missing or unreadable file raises the :class:`OSError` of
   the operating system.
+* :func:`migrated` brings the JSON object of a file written by an older version of the format up
+  to the current one, through a table of migrations (one per version step), and refuses a file
+  of a newer version, naming it and both versions.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import os
 import secrets
 import zipfile
 import zlib
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import IO, Any
 
@@ -35,6 +39,73 @@ MAX_MEMBERS = 256
 _PLAIN_KINDS = frozenset("biufU")
 #: Bytes per write call (a short write is continued where it stopped).
 _CHUNK = 1 << 20
+
+
+#: A migration: the JSON object of a file of version ``v`` -> that of version ``v + 1``.
+Migration = Callable[[dict[str, Any]], dict[str, Any]]
+#: The key of a file's format version; a file without it is version 0 (written before files
+#: carried a version).
+VERSION_KEY = "version"
+
+
+def migrated(
+    payload: dict[str, Any],
+    migrations: Mapping[int, Migration],
+    current: int,
+    *,
+    source: str,
+    error: type[ValueError] = ValueError,
+) -> dict[str, Any]:
+    """The JSON object of a file brought up to format version ``current``.
+
+    Parameters
+    ----------
+    payload : dict
+        As read from the file; not modified.
+    migrations : mapping of int to callable
+        ``migrations[v]`` turns a version-``v`` object into a version-``v + 1`` one (it sets the
+        new version); one for each ``v`` from 0 to ``current - 1``.
+    current : int
+        The version the reader understands (and the writer writes).
+    source : str
+        Names the file (and the entry in it) in messages.
+    error : type of ValueError
+        Raised for a version that cannot be read.
+
+    Returns
+    -------
+    dict
+        A version-``current`` object (``payload`` itself if it was one already).
+
+    Raises
+    ------
+    error
+        For a version that is not a whole number >= 0, or newer than ``current`` (naming
+        ``source``, its version and ``current``).
+    """
+    version = payload.get(VERSION_KEY, 0)
+    if isinstance(version, bool) or not isinstance(version, int) or version < 0:
+        raise error(f"{source}: format version {version!r} is not a whole number >= 0")
+    if version > current:
+        raise error(
+            f"{source} has format version {version}; this sdsrm reads version {current} and older "
+            "(the file was written by a newer sdsrm)"
+        )
+    out = payload
+    for step in range(version, current):
+        out = migrations[step](dict(out))
+        if out.get(VERSION_KEY) != step + 1:
+            raise AssertionError(f"the migration from format version {step} did not set version {step + 1}")
+    return out
+
+
+def set_version(version: int) -> Migration:
+    """A migration that only sets the version: the fields of the next version are the same."""
+
+    def migration(payload: dict[str, Any]) -> dict[str, Any]:
+        return {**payload, VERSION_KEY: version}
+
+    return migration
 
 
 class ModelFileError(ValueError):

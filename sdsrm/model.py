@@ -51,7 +51,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .fileio import ModelFileError, atomic_write_bytes, npz_bytes, read_npz
+from .fileio import Migration, ModelFileError, atomic_write_bytes, migrated, npz_bytes, read_npz, set_version
 from .gmm import GaussianMixture
 from .gmr import GMR, checked_gate_dof
 from .manifolds import Manifold
@@ -92,8 +92,13 @@ LOOP_FRACTION = 1e-2
 MAX_STATE_SCALES = 1e12
 #: Demonstrations whose chart coordinates exceed this are refused (their squares overflow).
 MAX_DEMO_COORD = 1e150
-#: The model file format that :meth:`SDSRM.save` writes and :meth:`SDSRM.load` reads.
+#: The model file format that :meth:`SDSRM.save` writes and :meth:`SDSRM.load` reads (the
+#: ``version`` of its config); older versions are read through :data:`MODEL_MIGRATIONS`.
 FORMAT_VERSION = 1
+#: Version ``v`` of a model config -> the migration to ``v + 1``. Version 0 is a config without a
+#: ``version`` (its fields are those of version 1). Fields added within version 1 are optional
+#: (``gate_dof``, ``max_demo_speed_``: absent in older files).
+MODEL_MIGRATIONS: dict[int, Migration] = {0: set_version(1)}
 #: Largest number of Gaussians a model file may declare (its manifold's size:
 #: :data:`sdsrm.manifolds.base.MAX_SPEC_SIZE`).
 MAX_FILE_COMPONENTS = 100_000
@@ -856,7 +861,7 @@ class SDSRM:
 
     @classmethod
     def _from_arrays(cls, data: dict[str, Array], prefix: str) -> SDSRM:
-        config = _config_entry(data, prefix + "config", "sdsrm-model", "an sdsrm model")
+        config = _config_entry(data, prefix + "config", "sdsrm-model", "an sdsrm model", FORMAT_VERSION, MODEL_MIGRATIONS)
         spec = config.get("manifold")
         try:
             manifold = Manifold.from_spec(spec)
@@ -930,8 +935,11 @@ def _describe(exc: BaseException) -> str:
     return str(exc)
 
 
-def _config_entry(data: dict[str, Array], key: str, kind: str, what: str) -> dict[str, Any]:
-    """The JSON object stored as text under ``key``, checked to be of format ``kind``."""
+def _config_entry(
+    data: dict[str, Array], key: str, kind: str, what: str, current: int, migrations: dict[int, Migration]
+) -> dict[str, Any]:
+    """The JSON object stored as text under ``key``, checked to be of format ``kind`` and brought
+    up to version ``current`` through ``migrations`` (:func:`sdsrm.fileio.migrated`)."""
     if key not in data:
         raise ValueError(f"not {what} file (no '{key}' entry)")
     raw = data[key]
@@ -943,10 +951,7 @@ def _config_entry(data: dict[str, Array], key: str, kind: str, what: str) -> dic
         raise ValueError(f"'{key}' is not valid JSON ({exc})") from None
     if not isinstance(config, dict) or config.get("format") != kind:
         raise ValueError(f"not {what} file ('{key}' does not say format {kind!r})")
-    version = config.get("version", 1)
-    if version != FORMAT_VERSION:
-        raise ValueError(f"'{key}' has format version {version!r}; this sdsrm reads version {FORMAT_VERSION}")
-    return config
+    return migrated(config, migrations, current, source=f"'{key}'")
 
 
 def _field(config: dict[str, Any], key: str) -> Any:

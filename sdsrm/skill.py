@@ -33,11 +33,10 @@ from typing import Any, TypeVar, cast
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .fileio import atomic_write_bytes, npz_bytes, read_npz
+from .fileio import Migration, atomic_write_bytes, npz_bytes, read_npz, set_version
 from .manifolds import SPD, Euclidean, UnitQuaternion, quat_conjugate, quat_log, quat_multiply
 from .manifolds.base import Array
 from .model import (
-    FORMAT_VERSION,
     SDSRM,
     NotFittedError,
     Reproduction,
@@ -75,6 +74,12 @@ MOTION_OPTIONS: dict[str, Any] = {"gate_floor": 0.003, "background_weight": 0.0,
 #: 0.87 rad/s against limits of 0.43 m/s and 1.02 rad/s); with Gaussian gates they would not
 #: (2.9 m/s, 6.5 rad/s). Starts further away move faster legitimately and are slowed down.
 SPEED_LIMIT_FACTOR = 2.0
+#: The version of the ``skill`` entry (format ``sdsrm-pose-skill``) that :meth:`PoseSkill.save`
+#: writes; its four models are model files of :data:`sdsrm.model.FORMAT_VERSION`.
+SKILL_FORMAT_VERSION = 1
+#: Version ``v`` of a skill entry -> the migration to ``v + 1``. Version 0 has no ``version``
+#: (the fields of version 1; ``speed_limit_factor`` is optional within version 1).
+SKILL_MIGRATIONS: dict[int, Migration] = {0: set_version(1)}
 #: The :class:`sdsrm.SDSRM` options ``motion_options`` may set (the skill sets the others).
 MOTION_OPTION_NAMES = frozenset(
     name for name, p in inspect.signature(SDSRM.__init__).parameters.items()
@@ -344,7 +349,7 @@ class PoseSkill:
             arrays.update(getattr(self, part).to_arrays(prefix=part + "/"))
         meta = {
             "format": "sdsrm-pose-skill",
-            "version": FORMAT_VERSION,
+            "version": SKILL_FORMAT_VERSION,
             "n_components": self.n_components,
             "k_p_goal": self.k_p_goal,
             "k_o_goal": self.k_o_goal,
@@ -383,7 +388,7 @@ class PoseSkill:
 
     @classmethod
     def _from_files(cls, files: dict[str, Array], source: str) -> PoseSkill:
-        meta = _config_entry(files, "skill", "sdsrm-pose-skill", "an sdsrm pose-skill")
+        meta = _config_entry(files, "skill", "sdsrm-pose-skill", "an sdsrm pose-skill", SKILL_FORMAT_VERSION, SKILL_MIGRATIONS)
         skill = cls(
             _field(meta, "n_components"),
             k_p_goal=_field(meta, "k_p_goal"),
