@@ -20,6 +20,11 @@ The skill the app loads on start is named in ``active.json`` (``uid`` null: none
 
     {"format": "sdsrm-active-skill", "version": 1, "uid": "skill-0003"}
 
+``version`` is the format version of each (:data:`VERSION`); a file without one is version 0
+(the fields of version 1) and is read through :data:`DESCRIPTION_MIGRATIONS` /
+:data:`ACTIVE_MIGRATIONS` (:func:`sdsrm.fileio.migrated`); a newer version is refused, naming
+the file and both versions.
+
 :class:`SkillStore` keeps a folder of skills by the rules of :class:`app.storage.DemoStore`:
 
 - a new skill gets a fresh uid; both of its files are created with :func:`os.link`
@@ -54,13 +59,17 @@ from typing import Any, Callable
 
 import numpy as np
 
-from sdsrm.fileio import atomic_write_bytes
+from sdsrm.fileio import Migration, atomic_write_bytes, migrated, set_version
 
 from app.storage import Demo, DemoFormatError, checked_name, demo_from_dict, demo_to_dict
 
 FORMAT_SKILL = "sdsrm-skill"
 FORMAT_ACTIVE = "sdsrm-active-skill"
+#: The format version of the skill descriptions and of ``active.json``.
 VERSION = 1
+#: Version ``v`` of a skill description (or of ``active.json``) -> the migration to ``v + 1``.
+DESCRIPTION_MIGRATIONS: dict[int, Migration] = {0: set_version(1)}
+ACTIVE_MIGRATIONS: dict[int, Migration] = {0: set_version(1)}
 ACTIVE_FILE = "active.json"
 #: A description holds copies of the demos: room for a few long ones.
 MAX_DESCRIPTION_BYTES = 64 * 1024 * 1024
@@ -192,9 +201,7 @@ def parse_description(data: bytes, *, filename: str = "skill", repairs: list[str
                                f"{exc.lineno})") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT_SKILL:
         raise SkillFormatError(f"{filename}: not a skill description (expected format {FORMAT_SKILL!r})")
-    version = payload.get("version")
-    if not isinstance(version, int) or isinstance(version, bool) or not 1 <= version <= VERSION:
-        raise SkillFormatError(f"{filename}: version {version!r} is not one this app reads (1 to {VERSION})")
+    payload = migrated(payload, DESCRIPTION_MIGRATIONS, VERSION, source=filename, error=SkillFormatError)
     name = checked_name(payload.get("name"), filename, repairs, error=SkillFormatError, fallback="skill")
     created = payload.get("created", 0.0)
     if isinstance(created, bool) or not isinstance(created, (int, float)) or not math.isfinite(created):
@@ -320,6 +327,7 @@ class SkillStore:
                 payload = json.loads(path.read_bytes().decode("utf-8"))
                 if not isinstance(payload, dict) or payload.get("format") != FORMAT_ACTIVE:
                     raise ValueError(f"expected format {FORMAT_ACTIVE!r}")
+                payload = migrated(payload, ACTIVE_MIGRATIONS, VERSION, source=ACTIVE_FILE)
                 uid = payload.get("uid")
                 if uid is not None and not (isinstance(uid, str) and _UID_RE.match(uid)):
                     raise ValueError(f"uid {uid!r} is not a skill uid")

@@ -9,6 +9,10 @@ and a *bundle* (export, import, the embedded default set) holds several::
 
     {"format": "sdsrm-demos", "version": 1, "demos": [<demo>, ...]}
 
+``version`` is the format version (:data:`VERSION`); a file without one is version 0 (the
+fields of version 1) and is read through :data:`DEMO_MIGRATIONS` / :data:`BUNDLE_MIGRATIONS`
+(:func:`sdsrm.fileio.migrated`); a newer version is refused, naming the file and both versions.
+
 :class:`DemoStore` keeps a folder of demo files:
 
 - a new demo gets a fresh file name (``demo-0007.json``) created with :func:`os.link`, which
@@ -43,14 +47,18 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from sdsrm.fileio import ModelFileError, atomic_write_bytes, read_npz
+from sdsrm.fileio import Migration, ModelFileError, atomic_write_bytes, migrated, read_npz, set_version
 
 from app.config import UNIT_QUATERNION_TOLERANCE
 from app.text import name_problem, repair_name
 
 FORMAT_DEMO = "sdsrm-demo"
 FORMAT_BUNDLE = "sdsrm-demos"
+#: The format version of the demo and bundle files written here.
 VERSION = 1
+#: Version ``v`` of a demo file (or a bundle) -> the migration to ``v + 1``.
+DEMO_MIGRATIONS: dict[int, Migration] = {0: set_version(1)}
+BUNDLE_MIGRATIONS: dict[int, Migration] = {0: set_version(1)}
 MIN_SAMPLES = 2
 #: 10 minutes at 100 Hz.
 MAX_SAMPLES = 60_000
@@ -213,6 +221,7 @@ def demo_from_dict(d: Any, *, where: str = "demo", repairs: list[str] | None = N
     fmt = d.get("format", FORMAT_DEMO)
     if fmt != FORMAT_DEMO:
         raise DemoFormatError(f"{where}: format is {fmt!r}, expected {FORMAT_DEMO!r}")
+    d = migrated(d, DEMO_MIGRATIONS, VERSION, source=where, error=DemoFormatError)
     missing = [k for k in ("t", "p", "q") if k not in d]
     if missing:
         raise DemoFormatError(f"{where}: missing key(s) {', '.join(missing)}; a demo needs t, p and q")
@@ -305,6 +314,7 @@ def parse_demo_bytes(data: bytes, *, filename: str = "upload", repairs: list[str
     except json.JSONDecodeError as exc:
         raise DemoFormatError(f"{filename}: not a demo file (invalid JSON: {exc.msg} at line {exc.lineno})") from None
     if isinstance(payload, dict) and payload.get("format") == FORMAT_BUNDLE:
+        payload = migrated(payload, BUNDLE_MIGRATIONS, VERSION, source=filename, error=DemoFormatError)
         items = payload.get("demos")
         if not isinstance(items, list) or not items:
             raise DemoFormatError(f"{filename}: bundle has no demos")

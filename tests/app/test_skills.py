@@ -246,3 +246,34 @@ def test_description_round_trip_and_refusals():
                  b'{"format": "sdsrm-demo", "version": 1}', b"\xff\xfe"):
         with pytest.raises(ValueError):
             parse_description(data, filename="f.json")
+
+
+# ----------------------------------------------------------------- format versions
+def _v0_description() -> dict:
+    """A skill description as written before descriptions carried a version."""
+    demo = {"uid": "demo-0001", "format": "sdsrm-demo", "name": "d", "t": [0.0, 1.0],
+            "p": [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]], "q": [[1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]]}
+    return {"format": "sdsrm-skill", "name": "old skill", "created": 1718000000.0,
+            "train_params": {"n_components": 10}, "report": {"train_time_s": 0.1}, "demos": [demo]}
+
+
+def test_a_description_of_version_0_loads():
+    record = parse_description(json.dumps(_v0_description()).encode(), filename="skill-0001.json")
+    assert (record.name, record.created, record.demo_uids) == ("old skill", 1718000000.0, ["demo-0001"])
+    assert record.train_params == {"n_components": 10}
+
+
+def test_a_description_of_a_newer_version_is_refused_naming_the_file_and_both_versions():
+    data = json.dumps({**_v0_description(), "version": 2}).encode()
+    with pytest.raises(ValueError, match=r"^skill-0001\.json has format version 2; this sdsrm reads version 1 and older"):
+        parse_description(data, filename="skill-0001.json")
+
+
+def test_active_file_of_version_0_is_read_and_a_newer_one_ignored(tmp_path):
+    store = SkillStore(tmp_path, loader=FakeSkill.load)
+    (tmp_path / "active.json").write_text(json.dumps({"format": "sdsrm-active-skill", "uid": "skill-0003"}))
+    assert store.active() == ("skill-0003", [])
+    (tmp_path / "active.json").write_text(json.dumps({"format": "sdsrm-active-skill", "version": 2, "uid": "skill-0003"}))
+    uid, problems = store.active()
+    assert uid is None and len(problems) == 1
+    assert "active.json has format version 2; this sdsrm reads version 1 and older" in problems[0]

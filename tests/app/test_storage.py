@@ -123,3 +123,38 @@ def test_quaternions_normalised():
     d2 = Demo("n", d.t, d.p, d.q * 1.01)
     np.testing.assert_allclose(np.linalg.norm(d2.q, axis=1), 1.0)
     assert os.path.basename("x") == "x"
+
+
+# ----------------------------------------------------------------- format versions
+def _v0_demo() -> dict:
+    """A demo file as written before files carried a version."""
+    return {"format": "sdsrm-demo", "name": "old", "hidden": True, "t": [0.0, 0.5, 1.0],
+            "p": [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.2, 0.0, 0.0]],
+            "q": [[1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]]}
+
+
+def test_a_demo_file_of_version_0_loads(tmp_path):
+    (tmp_path / "demo-0001.json").write_text(json.dumps(_v0_demo()))
+    demos, problems = DemoStore(tmp_path).load()
+    assert problems == []
+    assert [(d.name, d.hidden, d.n_samples) for d in demos] == [("old", True, 3)]
+    np.testing.assert_array_equal(demos[0].q[2], [0.0, 1.0, 0.0, 0.0])
+
+
+def test_a_bundle_of_version_0_loads():
+    bundle = {"format": "sdsrm-demos", "demos": [_v0_demo(), {**_v0_demo(), "name": "old 2", "version": 1}]}
+    demos = parse_demo_bytes(json.dumps(bundle).encode(), filename="old.json")
+    assert [d.name for d in demos] == ["old", "old 2"]
+
+
+def test_a_demo_file_of_a_newer_version_is_skipped_naming_the_file_and_both_versions(tmp_path):
+    (tmp_path / "demo-0001.json").write_text(json.dumps({**_v0_demo(), "version": 2}))
+    demos, problems = DemoStore(tmp_path).load()
+    assert demos == []
+    assert len(problems) == 1 and "demo-0001.json has format version 2; this sdsrm reads version 1" in problems[0]
+
+
+def test_a_bundle_of_a_newer_version_is_refused():
+    bundle = {"format": "sdsrm-demos", "version": 2, "demos": [_v0_demo()]}
+    with pytest.raises(DemoFormatError, match=r"^new\.json has format version 2; this sdsrm reads version 1 and older"):
+        parse_demo_bytes(json.dumps(bundle).encode(), filename="new.json")
