@@ -20,12 +20,12 @@ from typing import TypeGuard
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .manifolds import SPD, Manifold, Product, Sphere, quat_continuous, quat_from_matrix
+from .manifolds import Manifold, Sphere, quat_continuous, quat_from_matrix
 from .manifolds.base import Array
 
 #: A unit quaternion (or sphere point) whose norm differs from 1 by more than this is rejected;
-#: smaller deviations (sensor round-off) are normalised away.
-UNIT_NORM_TOLERANCE = 1e-3
+#: smaller deviations (sensor round-off) are normalised away (:meth:`Sphere.input_problem`).
+UNIT_NORM_TOLERANCE = Sphere.input_atol
 _FLOAT64 = np.dtype(np.float64)
 
 
@@ -312,35 +312,17 @@ def _sample_namer(demo: int) -> Callable[[int], str]:
     return lambda j: f"demo {demo}, sample {j}"
 
 
-def _checked_points(
-    manifold: Manifold, d: Array, where: Callable[[int], str], what: str = "", error: type[ValueError] = DemoError
-) -> Array:
+def _checked_points(manifold: Manifold, d: Array, where: Callable[[int], str], error: type[ValueError] = DemoError) -> Array:
     """Samples ``d`` (``(L, *point_shape)``, finite) checked to lie on ``manifold`` and cleaned.
 
-    Unit vectors within :data:`UNIT_NORM_TOLERANCE` are renormalised, SPD matrices symmetrised;
-    products are checked factor by factor (``what`` names the factor in the message);
-    ``where(j)`` names sample ``j``."""
-    if isinstance(manifold, Product):
-        parts = manifold.split(d)
-        return manifold.join([_checked_points(f, p, where, f" ({f!r} part)", error) for f, p in zip(manifold.factors, parts)])
-    if isinstance(manifold, Sphere):
-        norms = np.linalg.norm(d, axis=1)
-        off = np.abs(norms - 1.0) > UNIT_NORM_TOLERANCE
-        if np.any(off):
-            j = int(np.argmax(off))
-            raise error(
-                f"{where(j)}{what} has norm {norms[j]:.6g}; {manifold!r} expects unit norm "
-                f"(within {UNIT_NORM_TOLERANCE:g})"
-            )
-        return d / norms[:, None]
-    if isinstance(manifold, SPD):
-        viol = manifold.violation(d)
-        off = viol > manifold.default_atol
-        if np.any(off):
-            j = int(np.argmax(off))
-            raise error(f"{where(j)}{what} is not symmetric positive definite ({manifold.describe_violation(d[j])})")
-        return 0.5 * (d + np.swapaxes(d, 1, 2))
-    return d
+    Unit vectors within :data:`UNIT_NORM_TOLERANCE` are renormalised, SPD matrices symmetrised
+    (:meth:`~sdsrm.manifolds.Manifold.input_problem`, then
+    :meth:`~sdsrm.manifolds.Manifold.projection`); ``where(j)`` names sample ``j``."""
+    problem = manifold.input_problem(d)
+    if problem is not None:
+        j, why = problem
+        raise error(f"{where(j)} {why}")
+    return manifold.projection(d)
 
 
 def consistent_quaternions(manifold: Manifold, demos: Sequence[Array], reference: Array | None = None) -> list[Array]:

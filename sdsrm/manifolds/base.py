@@ -212,6 +212,30 @@ class Manifold(ABC):
         """Why the point ``x`` (shape ``point_shape``) is not on the manifold, for a message."""
         return f"deviation {float(self.violation(x)):.3g}, at most {self.default_atol:g}"
 
+    def input_problem(self, x: Array) -> tuple[int, str] | None:
+        """The first sample of ``x`` too far from the manifold for :meth:`projection` to clean
+        it up, and why (for a message after the sample's name); ``None`` if there is none.
+
+        Data from elsewhere (recordings, files) carries round-off: what passes here is taken as
+        ``projection(x)``. By default a sample passes within :attr:`default_atol`; spheres accept
+        norms within :attr:`Sphere.input_atol` of 1, products check factor by factor.
+
+        Parameters
+        ----------
+        x : array, shape (L, *point_shape)
+            Finite samples.
+
+        Returns
+        -------
+        (int, str) or None
+            The sample index and e.g. ``"is not on SPD(2) (...)"``.
+        """
+        off = ~(np.atleast_1d(self.violation(x)) <= self.default_atol)
+        if not off.any():
+            return None
+        j = int(np.argmax(off))
+        return j, f"is not on {self!r} ({self.describe_violation(x[j])})"
+
     def canonical(self, base: ArrayLike, x: ArrayLike) -> Array:
         """The representative of ``x`` nearest ``base``, where several arrays are one point.
 

@@ -123,6 +123,13 @@ class Product(Manifold):
         off = [f"{f!r} part: {f.describe_violation(p)}" for f, p in zip(self.factors, self.split(x)) if not f.violation(p) <= f.default_atol]
         return "; ".join(off) or super().describe_violation(x)
 
+    def input_problem(self, x: Array) -> tuple[int, str] | None:
+        for f, part in zip(self.factors, self.split(x)):
+            problem = f.input_problem(part)
+            if problem is not None:
+                return problem[0], f"({f!r} part) {problem[1]}"
+        return None
+
     def canonical(self, base: ArrayLike, x: ArrayLike) -> Array:
         return self.join(self._map(Manifold.canonical, base, x))
 

@@ -160,6 +160,13 @@ class SPD(Manifold):
             f"eigenvalues > 0 and a condition number up to {MAX_CONDITION:.0e}"
         )
 
+    def input_problem(self, x: Array) -> tuple[int, str] | None:
+        off = self.violation(x) > self.default_atol
+        if not off.any():
+            return None
+        j = int(np.argmax(off))
+        return j, f"is not symmetric positive definite ({self.describe_violation(x[j])})"
+
     def projection(self, x: ArrayLike) -> Array:
         return sym(x)
 

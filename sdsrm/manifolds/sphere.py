@@ -33,6 +33,9 @@ class Sphere(Manifold):
     """
 
     default_atol = 1e-6  # unit norm to 1e-6: round-off of data from elsewhere passes
+    #: Samples of demonstrations and goals whose norm is within this of 1 are renormalised
+    #: (:meth:`input_problem`); sensors and files round more coarsely than computations.
+    input_atol = 1e-3
     spec_type = "Sphere"
 
     def __init__(self, n: int) -> None:
@@ -138,6 +141,14 @@ class Sphere(Manifold):
             norm = math.hypot(*x.tolist())  # inf for inf, NaN for NaN
             return abs(norm - 1.0) if math.isfinite(norm) else math.inf
         return float(self.violation(x))
+
+    def input_problem(self, x: Array) -> tuple[int, str] | None:
+        norms = np.linalg.norm(x, axis=-1)
+        off = np.abs(norms - 1.0) > self.input_atol
+        if not off.any():
+            return None
+        j = int(np.argmax(off))
+        return j, f"has norm {norms[j]:.6g}; {self!r} expects unit norm (within {self.input_atol:g})"
 
     def describe_violation(self, x: ArrayLike) -> str:
         return f"norm {float(np.linalg.norm(x)):.9g}; expected 1 within {self.default_atol:g}"

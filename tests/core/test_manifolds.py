@@ -315,3 +315,39 @@ def test_near_cut_locus_only_at_antipodes_of_sphere_parts(m: Manifold, c1: np.nd
     elif isinstance(m, Euclidean):
         assert not m.near_cut_locus(base, antipode, 1e-6)
     assert not m.near_cut_locus(base, np.full(m.point_shape, np.nan), 1e-6)
+
+
+def _spoiled(m: Manifold, x: np.ndarray, amount: float, spd: bool = True) -> np.ndarray:
+    """``x`` moved off the manifold: spheres scaled by ``1 + amount``, SPD made indefinite by
+    ``amount`` (if ``spd``), Euclidean unchanged (every finite point is on it)."""
+    if isinstance(m, Product):
+        return m.join([_spoiled(f, p, amount, spd) for f, p in m.parts(x)])
+    if isinstance(m, Sphere):
+        return x * (1.0 + amount)
+    if isinstance(m, SPD) and spd:
+        return x - (np.linalg.eigvalsh(x)[0] + amount) * np.eye(m.n)
+    return x
+
+
+@pytest.mark.parametrize("m", MANIFOLDS, ids=IDS)
+@settings(max_examples=30, deadline=None)
+@given(cs=arrays(np.float64, (4, 7), elements=st.floats(-1.0, 1.0, allow_nan=False)))
+def test_input_problem_names_the_first_sample_off_the_manifold(m: Manifold, cs: np.ndarray) -> None:
+    xs = np.stack([_point(m, c) for c in cs])
+    assert m.input_problem(xs) is None
+    assert _close(m.projection(xs), xs, 1e-12)
+    # sensor round-off passes and is cleaned up by the projection
+    rounded = xs.copy()
+    rounded[1] = _spoiled(m, xs[1], 1e-4, spd=False)
+    assert m.input_problem(rounded) is None
+    assert np.all(m.violation(m.projection(rounded)) < 1e-9)
+    bad = xs.copy()
+    bad[2], bad[3] = _spoiled(m, xs[2], 0.1), _spoiled(m, xs[3], 0.1)
+    problem = m.input_problem(bad)
+    if isinstance(m, Euclidean):
+        assert problem is None
+    else:
+        assert problem is not None and problem[0] == 2
+        assert ("has norm" in problem[1]) or ("not symmetric positive definite" in problem[1])
+        if isinstance(m, Product):
+            assert problem[1].startswith(f"({m.factors[0]!r} part) ") or problem[1].startswith(f"({m.factors[1]!r} part) ")
