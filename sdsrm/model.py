@@ -240,8 +240,11 @@ class SDSRM:
         self.gain = None if gain is None else positive_number(gain, "gain")
         self.tangent_space: TangentSpace = tangent_space
         self.inverse: Inverse = inverse
-        several = isinstance(reg, (tuple, list, np.ndarray)) and np.ndim(reg) == 1
-        regs: tuple[object, ...] = tuple(reg) if isinstance(reg, (tuple, list, np.ndarray)) and several else (reg,)
+        regs: tuple[object, ...]
+        if isinstance(reg, (tuple, list, np.ndarray)) and np.ndim(reg) == 1:
+            several, regs = True, tuple(reg)
+        else:
+            several, regs = False, (reg,)
         if len(regs) == 0:
             raise ValueError("reg must be a non-negative number or a tuple of them, got an empty tuple")
         checked_regs = tuple(real_number(r, "reg", lower=0.0) for r in regs)
