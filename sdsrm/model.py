@@ -46,15 +46,15 @@ import math
 import time
 from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .fileio import ModelFileError, atomic_write_bytes, npz_bytes, read_npz
+from .fileio import Migration, ModelFileError, atomic_write_bytes, migrated, npz_bytes, read_npz, set_version
 from .gmm import GaussianMixture
 from .gmr import GMR, checked_gate_dof
-from .manifolds import SPD, Euclidean, Manifold, Product, Sphere, UnitQuaternion
+from .manifolds import Manifold
 from .manifolds.base import Array
 from .preprocess import (
     DemoError,
@@ -92,10 +92,15 @@ LOOP_FRACTION = 1e-2
 MAX_STATE_SCALES = 1e12
 #: Demonstrations whose chart coordinates exceed this are refused (their squares overflow).
 MAX_DEMO_COORD = 1e150
-#: The model file format that :meth:`SDSRM.save` writes and :meth:`SDSRM.load` reads.
+#: The model file format that :meth:`SDSRM.save` writes and :meth:`SDSRM.load` reads (the
+#: ``version`` of its config); older versions are read through :data:`MODEL_MIGRATIONS`.
 FORMAT_VERSION = 1
-#: Largest manifold dimension and number of Gaussians a model file may declare.
-MAX_FILE_DIM = 1000
+#: Version ``v`` of a model config -> the migration to ``v + 1``. Version 0 is a config without a
+#: ``version`` (its fields are those of version 1). Fields added within version 1 are optional
+#: (``gate_dof``, ``max_demo_speed_``: absent in older files).
+MODEL_MIGRATIONS: dict[int, Migration] = {0: set_version(1)}
+#: Largest number of Gaussians a model file may declare (its manifold's size:
+#: :data:`sdsrm.manifolds.base.MAX_SPEC_SIZE`).
 MAX_FILE_COMPONENTS = 100_000
 
 
@@ -105,30 +110,6 @@ def _cap_norm(v: Array, limit: float) -> tuple[Array, Array]:
     norm = np.sqrt(np.einsum("bi,bi->b", v, v))[:, None]
     over = norm > limit
     return np.where(over, v * (limit / np.maximum(norm, 1e-300)), v), over
-
-
-def _sphere_factors(m: Manifold, ref: Array, x: Array) -> list[tuple[Sphere, Array, Array]]:
-    """``(factor, ref part, x part)`` for each sphere factor of ``m``."""
-    if isinstance(m, Sphere):
-        return [(m, ref, x)]
-    if isinstance(m, Product):
-        return [(f, r, p) for f, r, p in zip(m.factors, m._split(ref), m._split(x)) if isinstance(f, Sphere)]
-    return []
-
-
-#: ``cos(pi - ANTIPODE_MARGIN)``: on a sphere, ``angle(x, ref) > pi - ANTIPODE_MARGIN`` is
-#: ``x . ref < _ANTIPODE_COS |x| |ref|`` (one dot product instead of a distance).
-_ANTIPODE_COS = float(np.cos(np.pi - ANTIPODE_MARGIN))
-
-
-def _near_antipode(ref: Array, x: Array) -> Array:
-    """Whether the angle between ``x`` and ``ref`` (shapes ``(..., n+1)``) exceeds ``pi - ANTIPODE_MARGIN``.
-
-    Also true at the exact antipode, where ``Sphere.log`` returns zero; false for NaN.
-    """
-    dot = np.einsum("...i,...i->...", x, ref)
-    norms = np.sqrt(np.einsum("...i,...i->...", x, x) * np.einsum("...i,...i->...", ref, ref))
-    return dot < _ANTIPODE_COS * norms
 
 
 @contextlib.contextmanager
@@ -159,39 +140,6 @@ def model_file_errors(source: str) -> Iterator[None]:
 
 class NotFittedError(ValueError):
     """A method that needs a fitted model was called before :meth:`SDSRM.fit`."""
-
-
-def manifold_to_spec(manifold: Manifold) -> dict[str, object]:
-    """A JSON-able description of a manifold (for saving)."""
-    if isinstance(manifold, UnitQuaternion):
-        return {"type": "UnitQuaternion"}
-    if isinstance(manifold, Product):
-        return {"type": "Product", "factors": [manifold_to_spec(f) for f in manifold.factors]}
-    for cls in (Sphere, SPD, Euclidean):
-        if isinstance(manifold, cls):
-            return {"type": cls.__name__, "n": manifold.n}  # type: ignore[attr-defined]
-    raise ValueError(f"cannot save a model on {manifold!r}")
-
-
-def manifold_from_spec(spec: object, depth: int = 0) -> Manifold:
-    """Inverse of :func:`manifold_to_spec`; ``ValueError`` for anything it did not write."""
-    if not isinstance(spec, dict):
-        raise ValueError(f"a manifold spec must be a JSON object, got {spec!r}")
-    kind = spec.get("type")
-    if kind == "UnitQuaternion":
-        return UnitQuaternion()
-    if kind == "Product":
-        factors = spec.get("factors")
-        if depth > 0 or not isinstance(factors, list) or len(factors) < 2:
-            raise ValueError(f"a Product spec needs a list of at least two factors (not nested), got {factors!r}")
-        return Product(*[manifold_from_spec(f, depth + 1) for f in factors])
-    table = {"Sphere": Sphere, "SPD": SPD, "Euclidean": Euclidean}
-    if kind not in table:
-        raise ValueError(f"unknown manifold type {kind!r}; expected one of {sorted(table) + ['Product', 'UnitQuaternion']}")
-    n = whole_number(spec.get("n"), f"the size n of {kind}")
-    if n > MAX_FILE_DIM:
-        raise ValueError(f"{kind}({n}) is larger than {MAX_FILE_DIM}")
-    return table[kind](n)
 
 
 class SDSRM:
@@ -292,8 +240,11 @@ class SDSRM:
         self.gain = None if gain is None else positive_number(gain, "gain")
         self.tangent_space: TangentSpace = tangent_space
         self.inverse: Inverse = inverse
-        several = isinstance(reg, (tuple, list, np.ndarray)) and np.ndim(reg) == 1
-        regs = tuple(reg) if several else (reg,)
+        regs: tuple[object, ...]
+        if isinstance(reg, (tuple, list, np.ndarray)) and np.ndim(reg) == 1:
+            several, regs = True, tuple(reg)
+        else:
+            several, regs = False, (reg,)
         if len(regs) == 0:
             raise ValueError("reg must be a non-negative number or a tuple of them, got an empty tuple")
         checked_regs = tuple(real_number(r, "reg", lower=0.0) for r in regs)
@@ -383,7 +334,7 @@ class SDSRM:
             )
         durations = [(len(c) - 1) * dt for c in coords]
         # The fastest the teacher moved (chart units/s): a reference for speed limits (PoseSkill).
-        self.max_demo_speed_ = max(float(np.max(np.linalg.norm(np.diff(c, axis=0), axis=1))) for c in coords) / dt
+        self.max_demo_speed_: float | None = max(float(np.max(np.linalg.norm(np.diff(c, axis=0), axis=1))) for c in coords) / dt
         k = self.gain if self.gain is not None else float(np.log(1.0 / BASE_DECAY_AT_END) / np.mean(durations))
         self.gain_ = float(k)
         self.dt_ = float(dt)
@@ -411,11 +362,11 @@ class SDSRM:
             data = data[::stride]
         starts = np.stack([c[0] for c in coords])
         n_max = max(len(c) for c in coords)
-        best = None
-        self.reg_scores_ = {}
+        best: tuple[float, float, tuple[Array, Array, Array], int] | None = None
+        self.reg_scores_: dict[float, float] = {}
         pinned = {self.n_components - 1: np.zeros(2 * d)}
         means_init = GaussianMixture(self.n_components, seed=self.seed).initial_means(data, pinned)
-        for reg in (self.reg,) if np.isscalar(self.reg) else self.reg:
+        for reg in self.reg if isinstance(self.reg, tuple) else (self.reg,):
             reg_matrix = self.identity_reg * np.block([[eye, eye], [eye, eye]]) + reg * np.eye(2 * d)
             # Later candidates start from the first one's means and need fewer EM iterations.
             em_iters = self.max_iter if best is None else max(1, self.max_iter // 3)
@@ -424,7 +375,7 @@ class SDSRM:
             means_init = gmm.means_
             self.reg_ = float(reg)
             self._set_mixture(*self._with_background(gmm.weights_, gmm.means_, gmm.covariances_))
-            if np.isscalar(self.reg):
+            if not isinstance(self.reg, tuple):
                 break
             # Several regularisers: keep the one that reproduces the demonstrations best (RMSE of
             # the closed-loop rollouts from their starts, in the chart). Small ones fit well-spread
@@ -437,7 +388,7 @@ class SDSRM:
             if math.isfinite(err) and self._mixture_is_finite() and (best is None or err < best[0]):
                 best = (err, float(reg), (self.weights_, self.means_, self.covariances_), gmm.n_iter_)
         self.n_iter_ = gmm.n_iter_
-        if not np.isscalar(self.reg):
+        if isinstance(self.reg, tuple):
             if best is None:
                 raise ValueError(
                     f"fitting failed: for every regulariser {list(self.reg)} the mixture or its reproduction "
@@ -504,7 +455,7 @@ class SDSRM:
     def _check_not_antipodal(self, ref: Array, named_points: list[tuple[str, Array]], centre: str) -> None:
         """Raise if a point is antipodal to ``ref`` on a sphere factor (the map there is undefined)."""
         for name, p in named_points:
-            if any(bool(_near_antipode(r, x)) for _, r, x in _sphere_factors(self.manifold, ref, p)):
+            if bool(np.any(self.manifold.near_cut_locus(ref, p, ANTIPODE_MARGIN))):
                 raise ValueError(f"{name} is antipodal to the {centre}; the logarithmic map is undefined there")
 
     def _check_fitted(self) -> None:
@@ -588,22 +539,18 @@ class SDSRM:
             self._check_bounded(c, bounded)
         m = self.manifold
         ref = self._goal if self.tangent_space == "goal" else self._origin
-        if isinstance(m, Sphere) and x.ndim == 1:
-            # One point (the reproduction loop): the test of _near_antipode on Python floats.
-            if float(x.dot(ref)) >= _ANTIPODE_COS * (float(x.dot(x)) * float(ref.dot(ref))) ** 0.5:
-                return c
-        parts = _sphere_factors(m, ref[None], x.reshape(-1, *m.point_shape))
-        if parts:
-            bad = np.logical_or.reduce([_near_antipode(r, p) for _, r, p in parts])
-            if bad.any():
-                angle = np.max([np.atleast_1d(f.dist(r, p)) for f, r, p in parts], axis=0)
-                j = int(np.argmax(bad))
-                where = f"{what} {index}, sample {j}" if index is not None else f"{what} {j}"
-                centre = "goal" if self.tangent_space == "goal" else "base point of the fixed tangent space"
-                raise ValueError(
-                    f"{where} is antipodal to the {centre} (angle {angle[j]:.6f} rad); the logarithmic "
-                    "map is undefined there"
-                )
+        bad = m.near_cut_locus(ref, x, ANTIPODE_MARGIN)
+        if bad.any():
+            bad = bad.reshape(-1)
+            j = int(np.argmax(bad))
+            x_j = x.reshape(-1, *m.point_shape)[j]
+            angle = max(float(f.dist(r, p)) for (f, r), (_, p) in zip(m.parts(ref), m.parts(x_j)) if f.near_cut_locus(r, p, ANTIPODE_MARGIN))
+            where = f"{what} {index}, sample {j}" if index is not None else f"{what} {j}"
+            centre = "goal" if self.tangent_space == "goal" else "base point of the fixed tangent space"
+            raise ValueError(
+                f"{where} is antipodal to the {centre} (angle {angle:.6f} rad); the logarithmic "
+                "map is undefined there"
+            )
         return c
 
     def checked_state(self, x: object, name: str = "x") -> Array:
@@ -861,7 +808,7 @@ class SDSRM:
         config = {
             "format": "sdsrm-model",
             "version": FORMAT_VERSION,
-            "manifold": manifold_to_spec(self.manifold),
+            "manifold": self.manifold.to_spec(),
             "n_components": self.n_components,
             "gain": self.gain,
             "tangent_space": self.tangent_space,
@@ -917,10 +864,10 @@ class SDSRM:
 
     @classmethod
     def _from_arrays(cls, data: dict[str, Array], prefix: str) -> SDSRM:
-        config = _config_entry(data, prefix + "config", "sdsrm-model", "an sdsrm model")
+        config = _config_entry(data, prefix + "config", "sdsrm-model", "an sdsrm model", FORMAT_VERSION, MODEL_MIGRATIONS)
         spec = config.get("manifold")
         try:
-            manifold = manifold_from_spec(spec)
+            manifold = Manifold.from_spec(spec)
         except ValueError as exc:
             raise ValueError(f"bad manifold in '{prefix}config': {exc}") from None
         model = cls(
@@ -991,8 +938,11 @@ def _describe(exc: BaseException) -> str:
     return str(exc)
 
 
-def _config_entry(data: dict[str, Array], key: str, kind: str, what: str) -> dict[str, object]:
-    """The JSON object stored as text under ``key``, checked to be of format ``kind``."""
+def _config_entry(
+    data: dict[str, Array], key: str, kind: str, what: str, current: int, migrations: dict[int, Migration]
+) -> dict[str, Any]:
+    """The JSON object stored as text under ``key``, checked to be of format ``kind`` and brought
+    up to version ``current`` through ``migrations`` (:func:`sdsrm.fileio.migrated`)."""
     if key not in data:
         raise ValueError(f"not {what} file (no '{key}' entry)")
     raw = data[key]
@@ -1004,13 +954,11 @@ def _config_entry(data: dict[str, Array], key: str, kind: str, what: str) -> dic
         raise ValueError(f"'{key}' is not valid JSON ({exc})") from None
     if not isinstance(config, dict) or config.get("format") != kind:
         raise ValueError(f"not {what} file ('{key}' does not say format {kind!r})")
-    version = config.get("version", 1)
-    if version != FORMAT_VERSION:
-        raise ValueError(f"'{key}' has format version {version!r}; this sdsrm reads version {FORMAT_VERSION}")
-    return config
+    return migrated(config, migrations, current, source=f"'{key}'")
 
 
-def _field(config: dict[str, object], key: str) -> object:
+def _field(config: dict[str, Any], key: str) -> Any:
+    """The JSON value ``config[key]`` (of any JSON type: the code that receives it checks it)."""
     if key not in config:
         raise ValueError(f"the config has no {key!r} field")
     return config[key]

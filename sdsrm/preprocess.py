@@ -15,16 +15,17 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import TypeGuard
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .manifolds import SPD, Manifold, Product, Sphere, UnitQuaternion, quat_from_matrix
+from .manifolds import Manifold, Sphere, quat_continuous, quat_from_matrix
 from .manifolds.base import Array
 
 #: A unit quaternion (or sphere point) whose norm differs from 1 by more than this is rejected;
-#: smaller deviations (sensor round-off) are normalised away.
-UNIT_NORM_TOLERANCE = 1e-3
+#: smaller deviations (sensor round-off) are normalised away (:meth:`Sphere.input_problem`).
+UNIT_NORM_TOLERANCE = Sphere.input_atol
 _FLOAT64 = np.dtype(np.float64)
 
 
@@ -33,7 +34,7 @@ class DemoError(ValueError):
 
 
 # ----------------------------------------------------------------------- scalar arguments
-def _is_real_scalar(value: object) -> bool:
+def _is_real_scalar(value: object) -> TypeGuard[numbers.Real | np.ndarray]:
     if isinstance(value, (bool, np.bool_)):
         return False  # True is an int to Python, never a meaningful number here
     if isinstance(value, numbers.Real):
@@ -60,7 +61,7 @@ def real_number(value: object, name: str, *, lower: float = -math.inf, strict: b
         Naming the argument, the range and the value given.
     """
     if _is_real_scalar(value):
-        f = float(value)  # type: ignore[arg-type]
+        f = float(value)
         if math.isfinite(f) and (f > lower if strict else f >= lower) and f <= upper:
             return f
     if lower == 0.0 and upper == math.inf:
@@ -82,9 +83,9 @@ def positive_number(value: object, name: str) -> float:
 def whole_number(value: object, name: str, *, lower: int = 1) -> int:
     """``value`` as an int if it is a whole number ``>= lower`` (ints, or floats such as ``10.0``)."""
     if _is_real_scalar(value):
-        f = float(value)  # type: ignore[arg-type]
+        f = float(value)
         if math.isfinite(f) and f.is_integer() and f >= lower:
-            return int(value) if isinstance(value, numbers.Integral) else int(f)  # type: ignore[arg-type]
+            return int(value) if isinstance(value, numbers.Integral) else int(f)
     raise ValueError(f"{name} must be a whole number >= {lower}, got {value!r}")
 
 
@@ -156,26 +157,8 @@ def checked_point(manifold: Manifold, x: object, name: str, error: type[ValueErr
     return _checked_points(manifold, arr[None], lambda j: name, error=error)[0]
 
 
-def make_quaternions_continuous(q: ArrayLike) -> Array:
-    """Make a quaternion sequence sign-continuous.
-
-    Parameters
-    ----------
-    q : array, shape (L, 4)
-
-    Returns
-    -------
-    array, shape (L, 4)
-        A copy in which every ``q_{t+1}`` with ``q_t . q_{t+1} < 0`` is negated (relative to the
-        already-corrected ``q_t``); ``q_0`` is kept.
-    """
-    q = np.array(q, dtype=float, copy=True)
-    if q.ndim != 2 or q.shape[1] != 4:
-        raise ValueError(f"quaternions must have shape (L, 4), got {q.shape}")
-    dots = np.sum(q[1:] * q[:-1], axis=1)
-    # The sign of sample t relative to sample 0 is the parity of the sign changes before it.
-    flips = np.concatenate([[1.0], np.cumprod(np.where(dots < 0.0, -1.0, 1.0))])
-    return q * flips[:, None]
+#: Sign continuity of a quaternion sequence (:func:`sdsrm.manifolds.quat_continuous`).
+make_quaternions_continuous = quat_continuous
 
 
 def quaternions_from_matrices(rot: ArrayLike) -> Array:
@@ -320,62 +303,32 @@ def validate_demos(manifold: Manifold, demos: Iterable[ArrayLike]) -> list[Array
         if np.any(bad):
             j = int(np.argmax(bad))
             raise DemoError(f"demo {i}, sample {j} contains NaN or inf")
-        out.append(_checked_points(manifold, d, lambda j, i=i: f"demo {i}, sample {j}"))
+        out.append(_checked_points(manifold, d, _sample_namer(i)))
     return out
 
 
-def _checked_points(
-    manifold: Manifold, d: Array, where: Callable[[int], str], what: str = "", error: type[ValueError] = DemoError
-) -> Array:
+def _sample_namer(demo: int) -> Callable[[int], str]:
+    """Names sample ``j`` of demo ``demo`` for a message."""
+    return lambda j: f"demo {demo}, sample {j}"
+
+
+def _checked_points(manifold: Manifold, d: Array, where: Callable[[int], str], error: type[ValueError] = DemoError) -> Array:
     """Samples ``d`` (``(L, *point_shape)``, finite) checked to lie on ``manifold`` and cleaned.
 
-    Unit vectors within :data:`UNIT_NORM_TOLERANCE` are renormalised, SPD matrices symmetrised;
-    products are checked factor by factor (``what`` names the factor in the message);
-    ``where(j)`` names sample ``j``."""
-    if isinstance(manifold, Product):
-        parts = manifold._split(d)
-        return manifold._join([_checked_points(f, p, where, f" ({f!r} part)", error) for f, p in zip(manifold.factors, parts)])
-    if isinstance(manifold, Sphere):
-        norms = np.linalg.norm(d, axis=1)
-        off = np.abs(norms - 1.0) > UNIT_NORM_TOLERANCE
-        if np.any(off):
-            j = int(np.argmax(off))
-            raise error(
-                f"{where(j)}{what} has norm {norms[j]:.6g}; {manifold!r} expects unit norm "
-                f"(within {UNIT_NORM_TOLERANCE:g})"
-            )
-        return d / norms[:, None]
-    if isinstance(manifold, SPD):
-        viol = manifold.violation(d)
-        off = viol > manifold.default_atol
-        if np.any(off):
-            j = int(np.argmax(off))
-            raise error(f"{where(j)}{what} is not symmetric positive definite ({manifold.describe_violation(d[j])})")
-        return 0.5 * (d + np.swapaxes(d, 1, 2))
-    return d
+    Unit vectors within :data:`UNIT_NORM_TOLERANCE` are renormalised, SPD matrices symmetrised
+    (:meth:`~sdsrm.manifolds.Manifold.input_problem`, then
+    :meth:`~sdsrm.manifolds.Manifold.projection`); ``where(j)`` names sample ``j``."""
+    problem = manifold.input_problem(d)
+    if problem is not None:
+        j, why = problem
+        raise error(f"{where(j)} {why}")
+    return manifold.projection(d)
 
 
 def consistent_quaternions(manifold: Manifold, demos: Sequence[Array], reference: Array | None = None) -> list[Array]:
     """Unit quaternions (also a product's quaternion factors) made sign-continuous within each
     demo, and each demo put in the hemisphere of ``reference`` by its end (``q`` and ``-q`` are
-    one rotation); default reference: the first demo's end. Other manifolds are returned unchanged."""
-    out = [make_continuous(manifold, d) for d in demos]
-    ref = out[0][-1] if reference is None else reference
-    return [_same_hemisphere(manifold, d, ref) for d in out]
-
-
-def _same_hemisphere(m: Manifold, demo: Array, ref: Array) -> Array:
-    if isinstance(m, UnitQuaternion):
-        return demo if np.dot(demo[-1], ref) >= 0 else -demo
-    if isinstance(m, Product):
-        return m._join([_same_hemisphere(f, d, r) for f, d, r in zip(m.factors, m._split(demo), m._split(ref))])
-    return demo
-
-
-def make_continuous(manifold: Manifold, demo: Array) -> Array:
-    """Sign-continuous unit quaternions in ``demo`` (also in the quaternion factors of products)."""
-    if isinstance(manifold, UnitQuaternion):
-        return make_quaternions_continuous(demo)
-    if isinstance(manifold, Product):
-        return manifold._join([make_continuous(f, p) for f, p in zip(manifold.factors, manifold._split(demo))])
-    return demo
+    one rotation); default reference: the first demo's end. Other manifolds are returned unchanged
+    (:meth:`sdsrm.manifolds.Manifold.make_continuous`)."""
+    ref = manifold.make_continuous(demos[0])[-1] if reference is None else reference
+    return [manifold.make_continuous(d, ref) for d in demos]

@@ -28,16 +28,15 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .fileio import atomic_write_bytes, npz_bytes, read_npz
+from .fileio import Migration, atomic_write_bytes, npz_bytes, read_npz, set_version
 from .manifolds import SPD, Euclidean, UnitQuaternion, quat_conjugate, quat_log, quat_multiply
 from .manifolds.base import Array
 from .model import (
-    FORMAT_VERSION,
     SDSRM,
     NotFittedError,
     Reproduction,
@@ -68,13 +67,19 @@ STILL_ANGLE_RAD = 1e-3
 #: gates), against 0.21 m/s demonstrated; the angular one from 6.5 rad/s (floor) to 0.87 rad/s
 #: (0.51 demonstrated); the largest step with the moved rack from 58 to 5.5 and 4.7 mm. On LASA
 #: the floor costs accuracy (0.023 -> 0.028), so these are not SDSRM's defaults.
-MOTION_OPTIONS: dict[str, float] = {"gate_floor": 0.003, "background_weight": 0.0, "gate_dof": 30.0}
+MOTION_OPTIONS: dict[str, Any] = {"gate_floor": 0.003, "background_weight": 0.0, "gate_dof": 30.0}
 #: The desired pose never moves faster than this many times the fastest demonstration (per
 #: system, chart speed): a safety net for wherever the map is still steep. With
 #: :data:`MOTION_OPTIONS` the 60 starts of ``sdsrm-sim far-starts`` stay under it (0.42 m/s and
 #: 0.87 rad/s against limits of 0.43 m/s and 1.02 rad/s); with Gaussian gates they would not
 #: (2.9 m/s, 6.5 rad/s). Starts further away move faster legitimately and are slowed down.
 SPEED_LIMIT_FACTOR = 2.0
+#: The version of the ``skill`` entry (format ``sdsrm-pose-skill``) that :meth:`PoseSkill.save`
+#: writes; its four models are model files of :data:`sdsrm.model.FORMAT_VERSION`.
+SKILL_FORMAT_VERSION = 1
+#: Version ``v`` of a skill entry -> the migration to ``v + 1``. Version 0 has no ``version``
+#: (the fields of version 1; ``speed_limit_factor`` is optional within version 1).
+SKILL_MIGRATIONS: dict[int, Migration] = {0: set_version(1)}
 #: The :class:`sdsrm.SDSRM` options ``motion_options`` may set (the skill sets the others).
 MOTION_OPTION_NAMES = frozenset(
     name for name, p in inspect.signature(SDSRM.__init__).parameters.items()
@@ -143,7 +148,7 @@ class PoseSkill:
         k_o_min: float = 10.0,
         gain: float | None = None,
         seed: int = 0,
-        motion_options: dict[str, float] | None = None,
+        motion_options: dict[str, Any] | None = None,
         speed_limit_factor: float | None = SPEED_LIMIT_FACTOR,
     ) -> None:
         self.n_components = whole_number(n_components, "n_components")
@@ -204,7 +209,7 @@ class PoseSkill:
             if len(p) != len(q):
                 raise DemoError(f"demo {i} has {len(p)} positions but {len(q)} orientations")
         ori = consistent_quaternions(UnitQuaternion(), ori)
-        kw = dict(gain=self.gain, seed=self.seed, **self.motion_options)
+        kw: dict[str, Any] = dict(gain=self.gain, seed=self.seed, **self.motion_options)
         # A system the teacher never moved (say, the orientation) only holds its goal.
         moves_p = max(float(np.max(np.linalg.norm(p - p[-1], axis=1))) for p in pos) > STILL_DISTANCE_M
         moves_q = max(float(np.max(UnitQuaternion().dist(q, q[-1][None]))) for q in ori) > STILL_ANGLE_RAD / 2
@@ -228,7 +233,7 @@ class PoseSkill:
         # Stiffness profiles from the time-aligned demonstrations (eqs. 22-24).
         t = time.perf_counter()
         n_aligned = int(round(np.mean([len(p) for p in pos])))
-        dt_aligned = dt * (np.mean([len(p) for p in pos]) - 1) / (n_aligned - 1)
+        dt_aligned = dt * (float(np.mean([len(p) for p in pos])) - 1) / (n_aligned - 1)
         p_al = np.stack([resample(Euclidean(3), p, n_aligned) for p in pos])
         q_al = np.stack([resample(UnitQuaternion(), q, n_aligned) for q in ori])
         g_q = self.orientation_model.goal_
@@ -344,7 +349,7 @@ class PoseSkill:
             arrays.update(getattr(self, part).to_arrays(prefix=part + "/"))
         meta = {
             "format": "sdsrm-pose-skill",
-            "version": FORMAT_VERSION,
+            "version": SKILL_FORMAT_VERSION,
             "n_components": self.n_components,
             "k_p_goal": self.k_p_goal,
             "k_o_goal": self.k_o_goal,
@@ -383,7 +388,7 @@ class PoseSkill:
 
     @classmethod
     def _from_files(cls, files: dict[str, Array], source: str) -> PoseSkill:
-        meta = _config_entry(files, "skill", "sdsrm-pose-skill", "an sdsrm pose-skill")
+        meta = _config_entry(files, "skill", "sdsrm-pose-skill", "an sdsrm pose-skill", SKILL_FORMAT_VERSION, SKILL_MIGRATIONS)
         skill = cls(
             _field(meta, "n_components"),
             k_p_goal=_field(meta, "k_p_goal"),
@@ -428,8 +433,9 @@ def _named(name: str, fn: Callable[..., T], *args: object) -> T:
 
 def _checked_part(check: Callable[[object, str], Array], name: str, x: object, shape: tuple[int, ...]) -> Array:
     """``check(x, name)`` for one pose part of exactly ``shape`` (a skill is not batched)."""
-    if np.shape(x) != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {np.shape(x)}")
+    given = np.shape(cast(ArrayLike, x))  # any object has a shape (0-d for a non-array)
+    if given != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {given}")
     return check(x, name)
 
 
