@@ -13,9 +13,11 @@ import threading
 
 import numpy as np
 
-from sdsrm.manifolds import quat_continuous
+from sdsrm.manifolds import UnitQuaternion, quat_continuous
 
 from app.storage import Demo
+
+_ROTATIONS = UnitQuaternion()
 
 
 class RecordingTooShort(ValueError):
