@@ -31,7 +31,8 @@ import numpy as np
 from sdsrm.manifolds import UnitQuaternion
 from sdsrm.skill import DesiredPose
 
-from app.quat import quat_conjugate, quat_distance, quat_exp, quat_log, quat_multiply, quat_slerp
+from app.quat import quat_conjugate, quat_distance, quat_log, quat_multiply, quat_slerp
+from app.sim.runner import TIME_SLACK_S, SkillStepper
 
 _ROTATIONS = UnitQuaternion()
 
@@ -161,6 +162,7 @@ class Playback:
         self._paused_at: float | None = None
         self._message_before_pause = ""
         self._t_skill0 = sim.time  # set again when the skill takes over from the approach
+        self._stepper: SkillStepper | None = None  # the skill's clock and extrapolation, once it runs
         if start_pose is None:
             self.start_p, self.start_q = np.array(p_now), np.array(q_now)
             self._begin_skill()
@@ -180,7 +182,11 @@ class Playback:
     def _begin_skill(self) -> None:
         # The generator starts at the measured hand pose: the skill closes the loop from there.
         p, q = self.sim.ee_pose()
-        self.rep = self.skill.start(np.asarray(p, float), np.asarray(q, float))
+        rep = self.skill.start(np.asarray(p, float), np.asarray(q, float))
+        # The first skill step is on the control clock; until then the approach's last desired
+        # pose is held (none when starting at once: the first step is due now).
+        self._stepper = SkillStepper(rep, self.control_dt, start_time=self._t_desired,
+                                     first_step_at=self._next_control, desired=self.desired)
         self.phase = "running"
         self._t_skill0 = self.sim.time
         self.message = "Reproducing the skill"
@@ -227,6 +233,8 @@ class Playback:
             if self._converged_since is not None:
                 self._converged_since += held
             self._next_control = self._next_log = self.sim.time
+            if self._stepper is not None:
+                self._stepper.skip_pause(held, self.sim.time)
             self.message = self._message_before_pause
 
     def stop(self, message: str = "Stopped") -> None:
@@ -248,28 +256,30 @@ class Playback:
             t = self.sim.time
             if self.phase == "done" or self._paused_at is not None:
                 return
-            if t + 1e-9 >= self._next_control:
-                self._next_control += self.control_dt
-                if self._next_control < t:
-                    self._next_control = t + self.control_dt
-                if self.phase == "approach":
+            if self.phase == "approach":
+                if t + TIME_SLACK_S >= self._next_control:
+                    self._next_control += self.control_dt
+                    if self._next_control < t:
+                        self._next_control = t + self.control_dt
                     self._tick_approach(t)
-                else:
-                    p, q = self.sim.ee_pose()
-                    d = self.rep.step(self.control_dt, measured_p=p, measured_q=q)
-                    self.desired = d
-                    self._t_desired = t
+                    self._note_first_command(t)
+            else:
+                stepper = self._stepper
+                assert stepper is not None  # set when the phase became "running"
+                p, q = self.sim.ee_pose() if stepper.due(t) else (None, None)
+                cmd = stepper.tick(t, p, q)
+                d = self.desired = cmd.desired
+                if cmd.stepped:
                     self._check_done(t, p, q)
-                if self.moved_at is None:
-                    self.moved_at = t
-                    self.moved_wall = time.perf_counter()
-            if self.phase == "running" and self.desired is not None:
-                d = self.desired
-                h = t - self._t_desired
-                p_d = np.asarray(d.p, float) + h * np.asarray(d.v, float)
-                q_d = quat_multiply(quat_exp(0.5 * h * np.asarray(d.w, float)), np.asarray(d.q, float))
-                self.sim.set_target(p_d, q_d, d.v, d.w, d.K_p, d.K_o)
+                    self._note_first_command(t)
+                if self.phase == "running":
+                    self.sim.set_target(cmd.p, cmd.q, d.v, d.w, d.K_p, d.K_o)
             self._log(t)
+
+    def _note_first_command(self, t: float) -> None:
+        if self.moved_at is None:
+            self.moved_at = t
+            self.moved_wall = time.perf_counter()
 
     def _tick_approach(self, t: float) -> None:
         T = self._approach_T

@@ -13,6 +13,11 @@ torque, for a while. A load the robot is meant to resist (a co-worker drilling) 
 for a push by the closed loop once it deflects the hand by more than the re-anchoring distance,
 and the skill would yield; ``hold_plan_after_push_s`` keeps the skill on its plan (no measured
 pose) while the load acts and for that long after it.
+
+:class:`SkillStepper` is the part both robot loops share, the teaching app's playback
+(:class:`app.playback.Playback`) and :func:`execute`: it owns the skill's control period, the
+latest desired pose, the extrapolation between two skill steps and the optional window in which
+the plan is held against a load.
 """
 
 from __future__ import annotations
@@ -20,19 +25,177 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from sdsrm.manifolds import quat_exp, quat_multiply
-from sdsrm.skill import PoseSkill
+from sdsrm.skill import DesiredPose, PoseSkill
 
-from .simulation import PandaSim
+if TYPE_CHECKING:
+    from .simulation import PandaSim
 
-__all__ = ["RunResult", "RunSpec", "angle_deg", "execute", "reach_time"]
+__all__ = ["RunResult", "RunSpec", "SkillCommand", "SkillStepper", "angle_deg", "execute", "reach_time"]
 
 Array = NDArray[np.float64]
+
+#: Slack (s) when comparing simulated times: a sum of 1 ms steps is not exactly a multiple of 1 ms.
+TIME_SLACK_S = 1e-9
+
+
+class ReproductionLike(Protocol):
+    """What the stepper needs of a skill's online generator (:meth:`sdsrm.skill.PoseSkill.start`)."""
+
+    def step(self, dt: float | None = None, measured_p: ArrayLike | None = None,
+             measured_q: ArrayLike | None = None) -> DesiredPose: ...
+
+
+@dataclass(frozen=True)
+class SkillCommand:
+    """What the impedance controller is sent at one instant.
+
+    Attributes
+    ----------
+    p, q : array, shape (3,), (4,)
+        Desired position (m) and orientation ``(w, x, y, z)``, extrapolated to the instant.
+    desired : DesiredPose
+        The skill's latest step: its velocity ``v``, ``w`` and stiffness ``K_p``, ``K_o`` are
+        sent unchanged.
+    stepped : bool
+        Whether the skill was stepped at this instant (so the stiffness may have changed).
+    """
+
+    p: Array
+    q: Array
+    desired: DesiredPose
+    stepped: bool
+
+
+class SkillStepper:
+    """Step a skill's reproduction at its control rate; extrapolate the desired pose in between.
+
+    Every ``control_dt`` of simulated time the reproduction is stepped by ``control_dt``, with the
+    measured pose (closed loop) when ``feedback`` and outside a hold window (see
+    :meth:`hold_plan`); in between, the latest desired pose ``(p, q)`` with twist ``(v, w)``
+    (``w`` full angle) is extrapolated to ``h`` seconds after that step as ``p + v h`` and
+    ``exp(w h / 2) q`` (the project's half-angle :func:`sdsrm.manifolds.quat_exp`).
+
+    Parameters
+    ----------
+    reproduction : ReproductionLike
+        The skill's generator, ``skill.start(p0, q0)``.
+    control_dt : float
+        Period of the skill steps (s of simulated time), positive.
+    start_time : float
+        Simulated time at which ``desired`` holds (s).
+    first_step_at : float, optional
+        Simulated time of the first skill step; default ``start_time + control_dt``.
+    desired : DesiredPose, optional
+        The desired pose until the first step (``reproduction.current`` of a new generator);
+        None when the first step is due at once.
+    feedback : bool
+        Whether the steps are given the measured pose.
+
+    Attributes
+    ----------
+    desired : DesiredPose or None
+        The latest desired pose.
+    desired_time : float
+        The simulated time at which it holds.
+    """
+
+    def __init__(
+        self,
+        reproduction: ReproductionLike,
+        control_dt: float,
+        *,
+        start_time: float,
+        first_step_at: float | None = None,
+        desired: DesiredPose | None = None,
+        feedback: bool = True,
+    ) -> None:
+        if not (math.isfinite(control_dt) and control_dt > 0.0):
+            raise ValueError(f"control_dt must be a positive number of seconds, got {control_dt}")
+        self.reproduction = reproduction
+        self.control_dt = float(control_dt)
+        self.feedback = bool(feedback)
+        self.desired = desired
+        self.desired_time = float(start_time)
+        self._next_step = float(start_time + control_dt if first_step_at is None else first_step_at)
+        if desired is None and self._next_step > start_time + TIME_SLACK_S:
+            raise ValueError("a stepper whose first step is not due at once needs the desired pose until then")
+        self._hold: tuple[float, float] | None = None
+
+    def hold_plan(self, start: float, end: float) -> None:
+        """Step without the measured pose from ``start`` until before ``end`` (simulated s).
+
+        For a load the robot is meant to resist: the closed loop would take the deflection it
+        causes for a push and let the skill yield.
+        """
+        self._hold = (float(start), float(end))
+
+    def skip_pause(self, held: float, now: float) -> None:
+        """Leave out a pause of ``held`` seconds that ends at ``now`` (simulated s).
+
+        The extrapolation goes on from where the pause stopped it, and the next step is due at once.
+        """
+        self.desired_time += float(held)
+        self._next_step = float(now)
+
+    def due(self, t: float) -> bool:
+        """Whether a skill step is due at simulated time ``t``."""
+        return t + TIME_SLACK_S >= self._next_step
+
+    def tick(self, t: float, measured_p: ArrayLike | None = None, measured_q: ArrayLike | None = None) -> SkillCommand:
+        """The command at simulated time ``t``, stepping the skill first if a step is due.
+
+        Parameters
+        ----------
+        t : float
+            Simulated time (s), not decreasing between calls.
+        measured_p, measured_q : array, shape (3,), (4,), optional
+            The measured hand pose, handed to the step when ``feedback`` and outside the hold
+            window.
+
+        Returns
+        -------
+        SkillCommand
+        """
+        stepped = self.due(t)
+        if stepped:
+            self._next_step += self.control_dt
+            if self._next_step < t:  # fell behind: the next step one period from now
+                self._next_step = t + self.control_dt
+            if self.feedback and not self._holding(t):
+                self.desired = self.reproduction.step(self.control_dt, measured_p=measured_p, measured_q=measured_q)
+            else:
+                self.desired = self.reproduction.step(self.control_dt)
+            self.desired_time = t
+        p, q = self.extrapolate(t - self.desired_time)
+        return SkillCommand(p, q, self.desired, stepped)
+
+    def extrapolate(self, h: float) -> tuple[Array, Array]:
+        """The latest desired pose moved on by ``h`` seconds with its twist.
+
+        Returns
+        -------
+        p : array, shape (3,)
+            ``p + v h``.
+        q : array, shape (4,)
+            ``exp(w h / 2) q``; ``q`` itself at ``h = 0``.
+        """
+        d = self.desired
+        if d is None:
+            raise RuntimeError("no desired pose yet: the first skill step has not been taken")
+        p = np.asarray(d.p, dtype=float)
+        q = np.asarray(d.q, dtype=float)
+        if h == 0.0:
+            return p, q
+        return p + h * np.asarray(d.v, dtype=float), quat_multiply(quat_exp((0.5 * h) * np.asarray(d.w, dtype=float)), q)
+
+    def _holding(self, t: float) -> bool:
+        return self._hold is not None and self._hold[0] - TIME_SLACK_S <= t < self._hold[1] - TIME_SLACK_S
 
 
 @dataclass(frozen=True)
@@ -167,10 +330,13 @@ def execute(
 
     skill.goal_position = spec.goal_p
     skill.goal_orientation = spec.goal_q  # the skill takes q or -q, whichever is nearer its learned goal
+    if spec.push_torque is not None and spec.push_force is None:
+        raise ValueError("push_torque needs push_force (zeros for a pure torque)")
     sim.reset(start_joints)
     p0, q0 = sim.ee_pose()  # either sign: the skill turns the short way
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     rep = skill.start(p0, q0)
+    stepper = SkillStepper(rep, dt_skill, start_time=sim.time, desired=rep.current, feedback=spec.feedback)
     d = rep.current
     norm_dev = abs(np.linalg.norm(d.q) - 1.0)
     cmd_norm_dev = 0.0
@@ -183,30 +349,23 @@ def execute(
     k_push = int(round(spec.push_start_s / sim.dt)) if spec.push_force is not None else -1
     k_push_end = k_push + int(round(spec.push_duration_s / sim.dt)) if k_push >= 0 else -1
     K_at_push_end: Array | None = None
-    if spec.push_torque is not None and spec.push_force is None:
-        raise ValueError("push_torque needs push_force (zeros for a pure torque)")
-    k_hold_end = -1
     if spec.hold_plan_after_push_s is not None and k_push >= 0:
         k_hold_end = k_push_end + int(round(spec.hold_plan_after_push_s / sim.dt))
+        stepper.hold_plan(sim.time + k_push * sim.dt, sim.time + k_hold_end * sim.dt)
     for k in range(n):
         p, q = sim.ee_pose()
-        if k > 0 and k % every == 0:
-            if spec.feedback and not (k_push <= k < k_hold_end):
-                d = rep.step(dt_skill, measured_p=p, measured_q=q)
-            else:
-                d = rep.step(dt_skill)
+        cmd = stepper.tick(sim.time, p, q)
+        d = cmd.desired
+        p_cmd, q_cmd = cmd.p, cmd.q
+        if cmd.stepped:
             norm_dev = max(norm_dev, abs(np.linalg.norm(d.q) - 1.0))
             kp_eig, ko_eig = np.linalg.eigvalsh(d.K_p), np.linalg.eigvalsh(d.K_o)
-        tau = (k % every) * sim.dt
-        if tau > 0.0:
-            # Between skill steps: extrapolate with the desired twist; the stiffness is kept.
-            p_cmd = d.p + tau * d.v
-            q_cmd = quat_multiply(quat_exp((0.5 * tau) * d.w), d.q)
+        if cmd.stepped or k == 0:
+            sim.set_target(p_cmd, q_cmd, d.v, d.w, d.K_p, d.K_o)
+        else:
+            # Between skill steps the stiffness is kept: only the pose and twist change.
             with sim.lock:
                 sim.controller.set_target(p_cmd, q_cmd, d.v, d.w)
-        else:
-            p_cmd, q_cmd = d.p, d.q
-            sim.set_target(p_cmd, q_cmd, d.v, d.w, d.K_p, d.K_o)
         cmd_norm_dev = max(cmd_norm_dev, abs(math.sqrt(float(q_cmd @ q_cmd)) - 1.0))
         if k == k_push:
             sim.apply_push(spec.push_force, spec.push_duration_s, torque=spec.push_torque)
