@@ -28,10 +28,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from sdsrm.manifolds import UnitQuaternion
+from sdsrm.manifolds import UnitQuaternion, quat_angle, quat_conjugate, quat_log, quat_multiply, quat_slerp
 from sdsrm.skill import DesiredPose
 
-from app.quat import quat_conjugate, quat_distance, quat_log, quat_multiply, quat_slerp
 from app.sim.runner import TIME_SLACK_S, SkillStepper
 
 _ROTATIONS = UnitQuaternion()
@@ -170,7 +169,7 @@ class Playback:
             self.start_p = np.asarray(start_pose[0], dtype=float)
             self.start_q = np.asarray(start_pose[1], dtype=float)
             dist_p = float(np.linalg.norm(self.start_p - p_now))
-            dist_q = quat_distance(self.start_q, q_now)
+            dist_q = float(quat_angle(self.start_q, q_now))
             if dist_p < 0.005 and dist_q < 0.03:
                 self._begin_skill()
             else:
@@ -298,7 +297,7 @@ class Playback:
         self.sim.set_target(p_d, q_d, v_d, w_d, kp * np.eye(3), ko * np.eye(3))
         if s >= 1.0:
             p, q = self.sim.ee_pose()
-            settled = float(np.linalg.norm(p - self.start_p)) < 0.004 and quat_distance(q, self.start_q) < 0.03
+            settled = float(np.linalg.norm(p - self.start_p)) < 0.004 and quat_angle(q, self.start_q) < 0.03
             if settled or s > 2.0:
                 self._begin_skill()
 
@@ -311,7 +310,7 @@ class Playback:
         goal_p = np.asarray(self.skill.goal_position, dtype=float)
         goal_q = np.asarray(self.skill.goal_orientation, dtype=float)
         err_p = float(np.linalg.norm(p - goal_p))
-        err_q = quat_distance(q, goal_q)
+        err_q = float(quat_angle(q, goal_q))
         self.goal_error = (err_p, err_q)
         if err_p < self.converge_tol[0] and err_q < self.converge_tol[1]:
             if self._converged_since is None:

@@ -36,7 +36,7 @@ import numpy as np
 from app import config
 from app.config import InputError, check_point, check_quaternion
 from app.playback import Playback
-from app.quat import quat_slerp
+from sdsrm.manifolds import quat_slerp
 from app.recorder import Recorder, RecordingTooShort
 from app.skills import SkillRecord, SkillStore
 from app.storage import Demo, DemoFormatError, DemoStore, bundle_to_bytes, parse_demo_bytes, unique_name

@@ -23,7 +23,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.quat import quat_exp, quat_multiply, quat_slerp, quat_to_matrix  # noqa: E402
+from sdsrm.manifolds import quat_exp, quat_multiply, quat_slerp, quat_to_matrix  # noqa: E402
 from app.recorder import Recorder  # noqa: E402
 from app.sim import STACK_GOAL_P, STACK_GOAL_Q  # noqa: E402
 from app.simlink import SimLink  # noqa: E402

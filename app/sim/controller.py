@@ -34,6 +34,8 @@ from scipy.linalg.lapack import dpotrf as _dpotrf
 from scipy.linalg.lapack import dsyev as _dsyev
 from scipy.linalg.lapack import dtrtri as _dtrtri
 
+from sdsrm.manifolds import quat_rotation_vector
+
 from .panda import ARM_JOINT_NAMES, HOME_Q, TCP_SITE
 
 __all__ = ["CartesianImpedanceController", "check_stiffness", "orientation_error"]
@@ -83,7 +85,7 @@ def check_stiffness(k: ArrayLike, name: str) -> Array:
 def orientation_error(q_d: ArrayLike, q: ArrayLike) -> Array:
     """Full-angle rotation vector from ``q`` to ``q_d`` (world frame), the short way.
 
-    Equals ``2 * sdsrm.manifolds.quat_log(quat_multiply(s q_d, quat_conjugate(q)))`` with
+    :func:`sdsrm.manifolds.quat_rotation_vector`: ``2 log(s q_d * conj(q))`` with
     ``s = sign(q_d . q)``.
 
     Parameters
@@ -98,21 +100,7 @@ def orientation_error(q_d: ArrayLike, q: ArrayLike) -> Array:
     """
     q_d = _check_vec(q_d, 4, "q_d")
     q = _check_vec(q, 4, "q")
-    return _rotvec_error(*q_d.tolist(), *q.tolist())
-
-
-def _rotvec_error(dw: float, dx: float, dy: float, dz: float, w: float, x: float, y: float, z: float) -> Array:
-    # e = q_d * conj(q); scalar part = q_d . q. Plain floats and math: numpy is slower for 4 numbers.
-    ew = dw * w + dx * x + dy * y + dz * z
-    ex = -dw * x + dx * w - dy * z + dz * y
-    ey = -dw * y + dx * z + dy * w - dz * x
-    ez = -dw * z - dx * y + dy * x + dz * w
-    if ew < 0.0:  # -q_d is the same rotation, closer to q
-        ew, ex, ey, ez = -ew, -ex, -ey, -ez
-    s = math.sqrt(ex * ex + ey * ey + ez * ez)
-    # 2 atan2(s, w) / s -> 2 / w as s -> 0 (and w -> 1 on unit quaternions)
-    k = 2.0 * math.atan2(s, ew) / s if s > 1e-12 else 2.0
-    return np.array((k * ex, k * ey, k * ez))
+    return quat_rotation_vector(q_d, q)
 
 
 class CartesianImpedanceController:
@@ -321,7 +309,7 @@ class CartesianImpedanceController:
         e = self._e
         e[:3] = self.p_d - data.site_xpos[self.site_id]
         mujoco.mju_mat2Quat(self._quat, data.site_xmat[self.site_id])
-        e[3:] = _rotvec_error(*self.q_d.tolist(), *self._quat.tolist())
+        e[3:] = quat_rotation_vector(self.q_d, self._quat)
         qvel = data.qvel
         F = self._K @ e + D @ (self._xdot_d - J @ qvel)
 

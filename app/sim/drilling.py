@@ -60,10 +60,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from sdsrm.manifolds import quat_conjugate, quat_log, quat_multiply
+from sdsrm.manifolds import quat_from_rotvec, quat_multiply, quat_rotation_vector
 from sdsrm.skill import PoseSkill
 
-from .kinesthetic import PoseDemos, human_reference, random_unit, record_demos, rotvec_quat
+from .kinesthetic import PoseDemos, human_reference, random_unit, record_demos
 from .panda import (
     DRILL_GOAL_P,
     DRILL_GOAL_Q,
@@ -129,8 +129,8 @@ def _grasp(d: int, rng: np.random.Generator, goal_p: Array, goal_q: Array) -> tu
         along, across, turn = rng.uniform(-0.08, 0.08), rng.uniform(-0.01, 0.01), rng.uniform(-12.0, 12.0)
     p_start = DRILL_START_P + np.array([along, across, 0.0])
     # The plate stands turned about the vertical and leans a little (it rests on the container).
-    turn_q = rotvec_quat(np.deg2rad(turn) * np.array([0.0, 0.0, 1.0]))
-    lean_q = rotvec_quat(np.deg2rad(rng.uniform(0.5, 3.0)) * random_unit(rng))
+    turn_q = quat_from_rotvec(np.deg2rad(turn) * np.array([0.0, 0.0, 1.0]))
+    lean_q = quat_from_rotvec(np.deg2rad(rng.uniform(0.5, 3.0)) * random_unit(rng))
     return p_start, quat_multiply(lean_q, quat_multiply(turn_q, DRILL_START_Q))
 
 
@@ -218,25 +218,18 @@ class DrillingResults:
         }
 
 
-def _rotvec(q: Array, ref: Array) -> Array:
-    """Full-angle rotation vectors (base frame) from ``ref`` to ``q``, the short way; rows (N, 4) -> (N, 3)."""
-    rel = quat_multiply(q, quat_conjugate(ref))
-    rel = np.where(rel[:, :1] < 0.0, -rel, rel)
-    return 2.0 * quat_log(rel)
-
-
 def _load_figures(run: RunResult, direction: Array, t_on: float, t_off: float) -> dict[str, Any]:
     """Deviations from the goal and the controller's reaction while the load acts, and the return."""
     t = run.t
     goal_p, goal_q = run.spec.goal_p, run.spec.goal_q
     dev_p = (run.p - goal_p) @ direction  # along the drilling direction (m)
-    dev_o = _rotvec(run.q, np.broadcast_to(goal_q, run.q.shape)) @ direction  # about it (rad)
+    dev_o = quat_rotation_vector(run.q, np.broadcast_to(goal_q, run.q.shape)) @ direction  # about it (rad)
     # The spring terms of eq. 20, with the commanded stiffness at each instant.
     force = np.einsum("nij,nj->ni", run.K_p, run.p_d - run.p)
-    torque = np.einsum("nij,nj->ni", run.K_o, _rotvec(run.q_d, run.q))
+    torque = np.einsum("nij,nj->ni", run.K_o, quat_rotation_vector(run.q_d, run.q))
     reaction_f = -(force @ direction)
     reaction_t = -(torque @ direction)
-    tilt = _rotvec(run.q, np.broadcast_to(goal_q, run.q.shape))
+    tilt = quat_rotation_vector(run.q, np.broadcast_to(goal_q, run.q.shape))
     tilt = tilt - np.outer(tilt @ direction, direction)  # rotation about the axes across d
 
     on = (t >= t_on) & (t < t_off)
@@ -515,9 +508,9 @@ def save_drilling_plots(results: DrillingResults, out_dir: str | Path) -> list[P
     t_on, t_off = f["load_start_s"], f["load_end_s"]
     goal_p, goal_q = r.spec.goal_p, r.spec.goal_q
     dev_p = (r.p - goal_p) @ direction
-    dev_o = _rotvec(r.q, np.broadcast_to(goal_q, r.q.shape)) @ direction
+    dev_o = quat_rotation_vector(r.q, np.broadcast_to(goal_q, r.q.shape)) @ direction
     reaction_f = -(np.einsum("nij,nj->ni", r.K_p, r.p_d - r.p) @ direction)
-    reaction_t = -(np.einsum("nij,nj->ni", r.K_o, _rotvec(r.q_d, r.q)) @ direction)
+    reaction_t = -(np.einsum("nij,nj->ni", r.K_o, quat_rotation_vector(r.q_d, r.q)) @ direction)
     colors = ("tab:red", "tab:green", "tab:blue")
     written: list[Path] = []
 

@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d
 
-from sdsrm.manifolds import quat_conjugate, quat_exp, quat_log, quat_multiply
+from sdsrm.manifolds import quat_angle, quat_conjugate, quat_exp, quat_from_rotvec, quat_log, quat_multiply, quat_rotation_vector
 
 from .simulation import PandaSim
 
@@ -42,7 +42,6 @@ __all__ = [
     "min_jerk",
     "random_unit",
     "record_demos",
-    "rotvec_quat",
     "smooth_noise",
 ]
 
@@ -94,11 +93,6 @@ def min_jerk(s: ArrayLike) -> Array:
     """Minimum-jerk profile ``10 s^3 - 15 s^4 + 6 s^5`` of the phase ``s`` (clipped to [0, 1])."""
     s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
     return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
-
-
-def rotvec_quat(rotvec: ArrayLike) -> Array:
-    """Unit quaternion(s) ``(w, x, y, z)`` of full-angle rotation vector(s), shape (..., 3) -> (..., 4)."""
-    return quat_exp(0.5 * np.asarray(rotvec, dtype=float))
 
 
 def random_unit(rng: np.random.Generator) -> Array:
@@ -211,7 +205,7 @@ def human_reference(
     sigma = tremor_smoothing_s / PHYSICS_DT
     positions = positions + window[:, None] * smooth_noise(rng, n, tremor_m, sigma)
     tremor = window[:, None] * smooth_noise(rng, n, tremor_rad, sigma)
-    orientations = quat_multiply(rotvec_quat(tremor), orientations)
+    orientations = quat_multiply(quat_from_rotvec(tremor), orientations)
     return positions, orientations
 
 
@@ -219,9 +213,7 @@ def _twist(positions: Array, orientations: Array, dt: float) -> tuple[Array, Arr
     """Finite-difference linear and (full-angle, base-frame) angular velocities."""
     v = np.gradient(positions, dt, axis=0)
     w = np.zeros_like(v)
-    rel = quat_multiply(orientations[1:], quat_conjugate(orientations[:-1]))
-    rel = np.where(rel[:, :1] < 0, -rel, rel)
-    w[:-1] = 2.0 * quat_log(rel) / dt
+    w[:-1] = quat_rotation_vector(orientations[1:], orientations[:-1]) / dt
     w[-1] = w[-2] if len(w) > 1 else 0.0
     return v, w
 
@@ -351,7 +343,7 @@ def record_demos(
                 break
         pos, ori = np.array(rec_p), np.array(rec_q)
         err_p = np.linalg.norm(pos[-1] - goal_p)
-        err_q = np.degrees(2 * np.arccos(min(1.0, abs(float(ori[-1] @ goal_q)))))
+        err_q = np.degrees(quat_angle(ori[-1], goal_q))
         if err_p > 5e-3 or err_q > 1.0:
             raise ValueError(f"demo {d} ended {err_p * 1e3:.1f} mm / {err_q:.2f} deg from the goal: reference not reachable")
         out_p.append(pos)

@@ -30,6 +30,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from sdsrm.manifolds import quat_from_axis_angle
+
 __all__ = [
     "ARM_JOINT_NAMES",
     "CONTAINER_CENTER",
@@ -300,12 +302,6 @@ def load_visual_urdf() -> yourdfpy.URDF:  # import kept lazy: MuJoCo-only users 
     )
 
 
-def _axis_angle_quat(axis: Array, angle: float) -> Array:
-    axis = np.asarray(axis, dtype=float)
-    axis = axis / np.linalg.norm(axis)
-    return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
-
-
 def scene_objects(
     scene: Scene = "stack",
     goal_p: NDArray[np.floating] | None = None,
@@ -402,7 +398,7 @@ def _stack_objects(gp: Array, gq: Array) -> list[SceneObject]:
         approach = np.array([0.0, 1.0, 0.0])
     approach /= np.linalg.norm(approach)
     yaw = np.arctan2(approach[1], approach[0]) - np.pi / 2  # rack local +y = approach direction
-    rack_q = _axis_angle_quat(np.array([0.0, 0.0, 1.0]), yaw)
+    rack_q = quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
     c, s = np.cos(yaw), np.sin(yaw)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
@@ -427,7 +423,7 @@ def _stack_objects(gp: Array, gq: Array) -> list[SceneObject]:
             "cylinder",
             (BOTTLE_RADIUS, BOTTLE_HALF_HEIGHT),
             np.zeros(3),
-            _axis_angle_quat(np.array([0.0, 1.0, 0.0]), np.pi / 2),
+            quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), np.pi / 2),
             (0.20, 0.55, 0.30, 0.9),
             parent=TCP_SITE,
         ),

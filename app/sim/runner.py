@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sdsrm.manifolds import quat_exp, quat_multiply
+from sdsrm.manifolds import quat_angle, quat_exp, quat_multiply
 from sdsrm.skill import DesiredPose, PoseSkill
 
 if TYPE_CHECKING:
@@ -273,8 +273,7 @@ class RunResult:
 
 def angle_deg(q: Array, g: Array) -> Array:
     """Rotation angle (deg) between unit quaternions (rows of ``q``) and ``g``."""
-    c = np.clip(np.abs(q @ g), 0.0, 1.0)
-    return np.degrees(2.0 * np.arccos(c))
+    return np.degrees(quat_angle(q, g))
 
 
 def reach_time(t: Array, ok: Array) -> float | None:
@@ -393,7 +392,7 @@ def execute(
     des_pos_err = np.linalg.norm(P_d - goal_p, axis=1)
     des_ori_err = angle_deg(Q_d, goal_q)
     track = np.linalg.norm(P_d - P, axis=1)
-    track_o = np.degrees(np.array([2 * np.arccos(min(1.0, abs(a @ b))) for a, b in zip(Q_d, Q)]))
+    track_o = np.degrees(quat_angle(Q_d, Q))
     metrics: dict[str, Any] = {
         "goal_p": goal_p.tolist(),
         "goal_q": goal_q.tolist(),

@@ -34,9 +34,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sdsrm.manifolds import quat_multiply
+from sdsrm.manifolds import quat_from_rotvec, quat_multiply
 
-from .kinesthetic import PoseDemos, human_reference, random_unit, record_demos, rotvec_quat
+from .kinesthetic import PoseDemos, human_reference, random_unit, record_demos
 from .panda import STACK_GOAL_P, STACK_GOAL_Q, STACK_START_JOINTS
 from .simulation import PandaSim
 
@@ -65,7 +65,7 @@ def _start_pose(d: int, rng: np.random.Generator, goal_p: Array, goal_q: Array) 
         offset = np.array([rng.uniform(-0.15, 0.08), rng.uniform(-0.24, -0.08), rng.uniform(0.09, 0.20)])
         angle = rng.uniform(15.0, 25.0)
         p_start = goal_p + offset
-    q_start = quat_multiply(rotvec_quat(np.deg2rad(angle + rng.uniform(-3, 3)) * random_unit(rng)), goal_q)
+    q_start = quat_multiply(quat_from_rotvec(np.deg2rad(angle + rng.uniform(-3, 3)) * random_unit(rng)), goal_q)
     return p_start, q_start
 
 

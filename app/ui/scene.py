@@ -14,7 +14,7 @@ import trimesh
 import viser
 from viser.extras import ViserUrdf
 
-from app.quat import quat_from_matrix, quat_multiply, quat_to_matrix
+from sdsrm.manifolds import quat_from_matrix, quat_multiply, quat_to_matrix
 from app.storage import Demo
 
 #: Demo colours (RGB), cycled.

@@ -5,11 +5,16 @@ from .product import Product
 from .euclidean import Euclidean
 from .quaternion import (
     UnitQuaternion,
+    quat_angle,
     quat_conjugate,
     quat_exp,
+    quat_from_axis_angle,
     quat_from_matrix,
+    quat_from_rotvec,
     quat_log,
     quat_multiply,
+    quat_rotation_vector,
+    quat_slerp,
     quat_to_matrix,
 )
 from .spd import SPD, mandel, mandel_inverse, sym_function
@@ -31,4 +36,9 @@ __all__ = [
     "quat_log",
     "quat_from_matrix",
     "quat_to_matrix",
+    "quat_from_rotvec",
+    "quat_from_axis_angle",
+    "quat_angle",
+    "quat_rotation_vector",
+    "quat_slerp",
 ]

@@ -251,3 +251,131 @@ class UnitQuaternion(Sphere):
 
     def __repr__(self) -> str:
         return "UnitQuaternion()"
+
+
+# ------------------------------------------------------- rotations built on the maps above
+def quat_from_rotvec(rotvec: ArrayLike) -> Array:
+    """Unit quaternions of full-angle rotation vectors (``angle * axis``, rad).
+
+    ``exp(rotvec / 2)``: the half angle of the module's convention.
+
+    Parameters
+    ----------
+    rotvec : array, shape (..., 3)
+
+    Returns
+    -------
+    array, shape (..., 4)
+    """
+    return quat_exp(0.5 * np.asarray(rotvec, dtype=float))
+
+
+def quat_from_axis_angle(axis: ArrayLike, angle: ArrayLike) -> Array:
+    """Unit quaternions ``(cos(angle / 2), sin(angle / 2) axis / |axis|)``.
+
+    Parameters
+    ----------
+    axis : array, shape (..., 3)
+        Rotation axes, any non-zero length.
+    angle : float or array, shape (...)
+        Rotation angles (rad), broadcast against the axes.
+
+    Returns
+    -------
+    array, shape (..., 4)
+
+    Raises
+    ------
+    ValueError
+        If an axis has zero length (or is not finite).
+    """
+    axis = np.asarray(axis, dtype=float)
+    if axis.shape[-1:] != (3,):
+        raise ValueError(f"axis must have shape (..., 3), got {axis.shape}")
+    length = np.linalg.norm(axis, axis=-1, keepdims=True)
+    if not np.all(np.isfinite(length) & (length > 0.0)):
+        raise ValueError("axis must be a finite, non-zero 3-vector")
+    half = 0.5 * np.asarray(angle, dtype=float)[..., None]
+    shape = np.broadcast_shapes(half.shape[:-1], axis.shape[:-1])
+    w = np.broadcast_to(np.cos(half), (*shape, 1))
+    xyz = np.broadcast_to(np.sin(half) * (axis / length), (*shape, 3))
+    return np.concatenate([w, xyz], axis=-1)
+
+
+def quat_angle(a: ArrayLike, b: ArrayLike) -> Array:
+    """Rotation angle (rad, in ``[0, pi]``) between the orientations ``a`` and ``b``.
+
+    ``2 atan2(|vec(conj(a) b)|, |w(conj(a) b)|)``: accurate for tiny and large angles alike
+    (``2 arccos(|a . b|)`` loses half the digits near zero), the same for ``q`` and ``-q``, and
+    independent of the inputs' norms.
+
+    Parameters
+    ----------
+    a, b : array, shape (..., 4)
+        Quaternions ``(w, x, y, z)``, broadcast against each other.
+
+    Returns
+    -------
+    array, shape (...)
+    """
+    if _is_single(a, 4) and _is_single(b, 4):
+        aw, ax, ay, az = a.tolist()
+        w, x, y, z = _mul_1((aw, -ax, -ay, -az), b.tolist())
+        return np.float64(2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w)))
+    rel = quat_multiply(quat_conjugate(a), b)
+    return 2.0 * np.arctan2(np.linalg.norm(rel[..., 1:], axis=-1), np.abs(rel[..., 0]))
+
+
+def quat_rotation_vector(a: ArrayLike, b: ArrayLike) -> Array:
+    """Full-angle rotation vector (rad, base frame) of the rotation from ``b`` to ``a``, the short way.
+
+    ``2 log(s a * conj(b))`` with ``s = ±1`` making the scalar part non-negative, so its norm
+    is :func:`quat_angle` ``(a, b)``, at most pi.
+
+    Parameters
+    ----------
+    a, b : array, shape (..., 4)
+        Unit quaternions ``(w, x, y, z)``, broadcast against each other.
+
+    Returns
+    -------
+    array, shape (..., 3)
+    """
+    if _is_single(a, 4) and _is_single(b, 4):
+        bw, bx, by, bz = b.tolist()
+        w, x, y, z = _mul_1(a.tolist(), (bw, -bx, -by, -bz))
+        if w < 0.0:  # -a is the same rotation, nearer b
+            w, x, y, z = -w, -x, -y, -z
+        lx, ly, lz = _log_1((w, x, y, z))
+        return np.array((2.0 * lx, 2.0 * ly, 2.0 * lz))
+    rel = quat_multiply(a, quat_conjugate(b))
+    rel = np.where(rel[..., :1] < 0.0, -rel, rel)
+    return 2.0 * quat_log(rel)
+
+
+def quat_slerp(a: ArrayLike, b: ArrayLike, s: ArrayLike) -> Array:
+    """Spherical interpolation from ``a`` (``s = 0``) to ``b`` (``s = 1``) along the short arc.
+
+    ``exp(s log(b' * conj(a))) * a`` with ``b' = ±b`` on the side of ``a``, renormalised; the
+    inputs are normalised first.
+
+    Parameters
+    ----------
+    a, b : array, shape (..., 4)
+        Quaternions ``(w, x, y, z)``.
+    s : float or array, shape (...)
+        Fraction of the way, usually in ``[0, 1]``.
+
+    Returns
+    -------
+    array, shape (..., 4)
+        ``a`` (normalised) at ``s = 0``; the rotation of ``b`` at ``s = 1``.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
+    b = b / np.linalg.norm(b, axis=-1, keepdims=True)
+    b = np.where((np.einsum("...i,...i->...", a, b) < 0.0)[..., None], -b, b)
+    step = np.asarray(s, dtype=float)[..., None] * quat_log(quat_multiply(b, quat_conjugate(a)))
+    q = quat_multiply(quat_exp(step), a)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)

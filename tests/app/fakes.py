@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from app.quat import quat_distance, quat_slerp
+from sdsrm.manifolds import quat_slerp
 from sdsrm.fileio import ModelFileError, atomic_write_bytes, npz_bytes, read_npz
 from sdsrm.skill import DesiredPose
 
@@ -136,4 +136,4 @@ class FakeSkill:
         return skill
 
 
-__all__ = ["FakeSim", "FakeSkill", "GOAL_P", "GOAL_Q", "quat_distance"]
+__all__ = ["FakeSim", "FakeSkill", "GOAL_P", "GOAL_Q"]

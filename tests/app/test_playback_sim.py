@@ -6,7 +6,7 @@ import pytest
 pytest.importorskip("sdsrm.skill", reason="sdsrm.skill is not importable")
 
 from app.main import default_demos  # noqa: E402
-from app.quat import quat_distance  # noqa: E402
+from sdsrm.manifolds import quat_angle  # noqa: E402
 from app.session import Session  # noqa: E402
 from app.simlink import SimLink  # noqa: E402
 from app.storage import DemoStore  # noqa: E402
@@ -39,7 +39,7 @@ def test_default_demos_reach_the_stacking_pose():
     q_g = np.array([-0.520, 0.542, 0.442, 0.491]) / np.linalg.norm([-0.520, 0.542, 0.442, 0.491])
     for d in demos:
         assert np.linalg.norm(d.p[-1] - GOAL_P) < 0.003
-        assert quat_distance(d.q[-1], q_g) < 0.01
+        assert quat_angle(d.q[-1], q_g) < 0.01
         chord = np.linalg.norm(d.p[-1] - d.p[0])
         length = np.sum(np.linalg.norm(np.diff(d.p, axis=0), axis=1))
         assert length > 1.08 * chord  # curved, not straight lines
@@ -115,9 +115,9 @@ def test_negated_quaternion_demos_take_the_short_way(tmp_path):
         angles.append(s.sim.ee_pose()[1])
     p, q = s.sim.ee_pose()
     assert np.linalg.norm(p - GOAL_P) < 0.005
-    assert quat_distance(q, demos[0].q[-1]) < 0.02
+    assert quat_angle(q, demos[0].q[-1]) < 0.02
     # The hand's orientation path from the start of the skill: no long way round.
     path = np.array(angles[int(len(angles) * 0.25):])
-    turned = sum(quat_distance(a, b) for a, b in zip(path[:-1], path[1:]))
-    assert turned < 1.5 * quat_distance(q_start, demos[0].q[-1]) + 0.2, f"turned {np.degrees(turned):.0f} deg"
+    turned = sum(quat_angle(a, b) for a, b in zip(path[:-1], path[1:]))
+    assert turned < 1.5 * quat_angle(q_start, demos[0].q[-1]) + 0.2, f"turned {np.degrees(turned):.0f} deg"
     s.stop()

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from app.quat import quat_to_matrix
+from sdsrm.manifolds import quat_to_matrix
 from app.ui.scene import ellipsoid_transforms, polyline_segments
 
 

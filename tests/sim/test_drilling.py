@@ -23,7 +23,7 @@ from app.sim.panda import (
     drill_axis,
     scene_objects,
 )
-from sdsrm.manifolds import quat_to_matrix
+from sdsrm.manifolds import quat_angle, quat_to_matrix
 
 LOAD_S = 1.5
 
@@ -34,7 +34,7 @@ def results() -> DrillingResults:
 
 
 def _angle_deg(q: np.ndarray, g: np.ndarray) -> float:
-    return float(np.degrees(2 * np.arccos(min(1.0, abs(float(q @ g))))))
+    return float(np.degrees(quat_angle(q, g)))
 
 
 def test_drill_scene_and_its_poses() -> None:

@@ -8,6 +8,7 @@ import pytest
 from app.sim import STACK_GOAL_P, STACK_GOAL_Q, PandaSim
 from app.sim.experiment import RUNS, RunSpec, execute
 from app.sim.stacking import StackingDemos, make_stacking_demos, record_stacking_demos
+from sdsrm.manifolds import quat_angle
 from sdsrm.skill import PoseSkill
 
 
@@ -27,7 +28,7 @@ def skill(demos: StackingDemos) -> PoseSkill:
 
 
 def _angle_deg(q: np.ndarray, g: np.ndarray) -> float:
-    return float(np.degrees(2 * np.arccos(min(1.0, abs(float(q @ g))))))
+    return float(np.degrees(quat_angle(q, g)))
 
 
 def test_demos_are_valid(demos: StackingDemos) -> None:
