@@ -31,6 +31,7 @@ import numpy as np
 from sdsrm.manifolds import UnitQuaternion, quat_angle, quat_conjugate, quat_log, quat_multiply, quat_slerp
 from sdsrm.skill import DesiredPose
 
+from app.sim.kinesthetic import min_jerk, min_jerk_rate
 from app.sim.runner import TIME_SLACK_S, SkillStepper
 
 _ROTATIONS = UnitQuaternion()
@@ -81,17 +82,6 @@ class Trace:
             "K_p": np.array(self.K_p[:n]).reshape(-1, 3, 3),
             "K_o": np.array(self.K_o[:n]).reshape(-1, 3, 3),
         }
-
-
-def _min_jerk_rate(s: float) -> float:
-    if s <= 0.0 or s >= 1.0:
-        return 0.0
-    return 30.0 * s * s * (1.0 - s) ** 2
-
-
-def _min_jerk(s: float) -> float:
-    s = min(max(s, 0.0), 1.0)
-    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
 
 
 class Playback:
@@ -284,8 +274,8 @@ class Playback:
         T = self._approach_T
         s = (t - self._t0) / T
         p0, q0 = self._approach_from
-        a = _min_jerk(s)
-        da = _min_jerk_rate(s) / T
+        a = float(min_jerk(s))
+        da = float(min_jerk_rate(s)) / T
         p_d = (1 - a) * p0 + a * self.start_p
         v_d = da * (self.start_p - p0)
         q_d = quat_slerp(q0, self.start_q, a)

@@ -40,6 +40,7 @@ __all__ = [
     "ReferenceDesign",
     "human_reference",
     "min_jerk",
+    "min_jerk_rate",
     "random_unit",
     "record_demos",
     "smooth_noise",
@@ -93,6 +94,16 @@ def min_jerk(s: ArrayLike) -> Array:
     """Minimum-jerk profile ``10 s^3 - 15 s^4 + 6 s^5`` of the phase ``s`` (clipped to [0, 1])."""
     s = np.clip(np.asarray(s, dtype=float), 0.0, 1.0)
     return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+
+
+def min_jerk_rate(s: ArrayLike) -> Array:
+    """Derivative ``30 s^2 (1 - s)^2`` of :func:`min_jerk` with respect to ``s``; zero outside (0, 1).
+
+    Divide by the duration for the rate in time.
+    """
+    s = np.asarray(s, dtype=float)
+    inside = (s > 0.0) & (s < 1.0)
+    return np.where(inside, 30.0 * s**2 * (1.0 - s) ** 2, 0.0)
 
 
 def random_unit(rng: np.random.Generator) -> Array:
