@@ -5,8 +5,10 @@ above a table with a rack. ``sdsrm-app --task drill`` is the paper's drilling: t
 wooden plate taken from a container, to be brought to the drilling pose in front of a drill.
 
 Each task has a file of embedded demonstrations in ``static/`` that is copied into an empty data
-folder, so Train and Play work at once. The drilling demos are recorded by the simulated robot
-(:func:`app.sim.drilling.record_drilling_demos`); write them anew with
+folder, so Train and Play work at once. Both are recorded by the simulated robot with the same
+generator (:func:`app.sim.kinesthetic.record_demos`, through
+:func:`app.sim.stacking.record_stacking_demos` and :func:`app.sim.drilling.record_drilling_demos`,
+three demonstrations, seed 0, 50 Hz); write them anew with ``python -m app.tasks stack`` or
 ``python -m app.tasks drill``.
 """
 
@@ -17,11 +19,15 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from app.sim.panda import DRILL_START_JOINTS
 from app.simlink import TASK_READY_Q
+
+if TYPE_CHECKING:
+    from app.storage import Demo
 
 
 def _static_dir() -> Path:
@@ -105,27 +111,48 @@ def get_task(name: str) -> Task:
         raise ValueError(f"unknown task {name!r}; available: {', '.join(TASKS)}") from None
 
 
-def write_drill_demos(out: Path | None = None) -> Path:
-    """Record the drilling demos in the simulation and write them as a demo bundle."""
-    from app.sim.drilling import record_drilling_demos
-    from app.storage import Demo, bundle_to_bytes
+def record_task_demos(name: str, n_demos: int = 3) -> list[Demo]:
+    """Record the embedded demonstrations of task ``name`` in the simulation (seed 0, 50 Hz).
 
-    rec = record_drilling_demos(3)
-    demos = [
-        Demo(f"drill {i + 1}", np.arange(len(p)) * rec.dt, p, q)
+    Returns
+    -------
+    list of Demo
+        Named ``"<task> 1"``, ``"<task> 2"``, ...; time from 0 at the recording rate.
+
+    Raises
+    ------
+    ValueError
+        Naming the known tasks.
+    """
+    from app.sim.drilling import record_drilling_demos
+    from app.sim.stacking import record_stacking_demos
+    from app.storage import Demo
+
+    recorders = {"stack": record_stacking_demos, "drill": record_drilling_demos}
+    get_task(name)
+    rec = recorders[name](n_demos)
+    return [
+        Demo(f"{name} {i + 1}", np.arange(len(p)) * rec.dt, p, q)
         for i, (p, q) in enumerate(zip(rec.positions, rec.orientations))
     ]
-    out = out or TASKS["drill"].demos_path
-    out.write_bytes(bundle_to_bytes(demos))
+
+
+def write_task_demos(name: str, out: Path | None = None) -> Path:
+    """Record the embedded demos of task ``name`` and write them as a demo bundle (default its file)."""
+    from app.storage import bundle_to_bytes
+
+    out = out or get_task(name).demos_path
+    out.write_bytes(bundle_to_bytes(record_task_demos(name)))
     return out
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m app.tasks drill``: write the embedded drilling demos anew."""
+    """``python -m app.tasks stack|drill``: record a task's embedded demos anew and write them."""
     parser = argparse.ArgumentParser(prog="python -m app.tasks", description=main.__doc__)
-    parser.add_argument("task", choices=["drill"], help="the task whose demos to record")
+    parser.add_argument("task", choices=list(TASKS), help="the task whose demos to record")
+    parser.add_argument("--out", type=Path, metavar="FILE", help="write here instead of the task's file in static/")
     args = parser.parse_args(argv)
-    out = write_drill_demos()
+    out = write_task_demos(args.task, args.out)
     print(f"wrote {out} ({out.stat().st_size / 1024:.0f} KB) for the {args.task} task")
     return 0
 
