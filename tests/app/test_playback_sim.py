@@ -35,7 +35,8 @@ def test_default_demos_reach_the_stacking_pose():
     demos = default_demos()
     assert len(demos) == 3
     starts = np.array([d.p[0] for d in demos])
-    assert np.min(np.linalg.norm(starts[:, None] - starts[None], axis=2) + 10 * np.eye(3)) > 0.15
+    # app.sim.stacking.NOMINAL_STARTS, jittered: at least 11 cm apart
+    assert np.min(np.linalg.norm(starts[:, None] - starts[None], axis=2) + 10 * np.eye(3)) > 0.10
     q_g = np.array([-0.520, 0.542, 0.442, 0.491]) / np.linalg.norm([-0.520, 0.542, 0.442, 0.491])
     for d in demos:
         assert np.linalg.norm(d.p[-1] - GOAL_P) < 0.003

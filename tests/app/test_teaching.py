@@ -15,7 +15,7 @@ from sdsrm.manifolds import Euclidean
 def trained():
     demos = default_demos()
     pos, ori, dt = prepare_demos(demos)
-    skill = default_skill_factory(n_components=6, seed=0).fit(pos, ori, dt)
+    skill = default_skill_factory(n_components=10, seed=0).fit(pos, ori, dt)  # the app's default
     return skill, pos, ori, dt
 
 
