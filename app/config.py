@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from app.sim.defaults import RUNTIME
+
 
 class InputError(ValueError):
     """A value from the user is not acceptable; the message names it and says what is expected."""
@@ -56,9 +58,9 @@ GAUSSIANS = Range(1, 20, 1, 10, integer=True)
 #: Gain of the base system (1/s); 0 picks it from the demonstrations' duration.
 GAIN = Range(0.0, 20.0, 0.1, 0.0, "1/s")
 #: Translational stiffness at the goal (N/m).
-GOAL_STIFFNESS = Range(200.0, 3000.0, 50.0, 1000.0, "N/m")
+GOAL_STIFFNESS = Range(200.0, 3000.0, 50.0, RUNTIME.goal_stiffness[0], "N/m")
 #: Rotational stiffness at the goal (Nm/rad).
-GOAL_ROTATIONAL_STIFFNESS = Range(10.0, 500.0, 10.0, 150.0, "Nm/rad")
+GOAL_ROTATIONAL_STIFFNESS = Range(10.0, 500.0, 10.0, RUNTIME.goal_stiffness[1], "Nm/rad")
 #: Push force (N) and how long a push lasts (s of simulated time).
 PUSH_FORCE = Range(5.0, 60.0, 5.0, 30.0, "N")
 PUSH_DURATION = Range(0.05, 2.0, 0.05, 0.25, "s")

@@ -27,6 +27,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from app.sim.defaults import RUNTIME
 from app.storage import Demo, DemoStore, parse_demo_bytes
 from app.tasks import TASKS, get_task
 
@@ -108,7 +109,8 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
     from app.sim import PandaSim
 
     sim = SimLink(PandaSim(scene=the_task.scene), ready_q=np.array(the_task.ready_joints))
-    session = Session(store, sim, skill_factory=skill_factory, goal_presets=the_task.goal_presets())
+    session = Session(store, sim, skill_factory=skill_factory, goal_presets=the_task.goal_presets(),
+                      follow_stiffness=RUNTIME.hand_guiding_stiffness, hold_stiffness=RUNTIME.hold_stiffness)
     skipped = [n for n in session.notices if n.level == "warning" and n.text.startswith("Skipped")]
     skill = session.skill_record
     then = f" and the saved skill {skill.name!r}" if skill is not None else ""
@@ -130,7 +132,7 @@ def build_app(data: str | os.PathLike[str], *, host: str = "127.0.0.1", port: in
     server.initial_camera.position = the_task.camera_position
     server.initial_camera.look_at = the_task.camera_look_at
     if start_loop:
-        session.start_loop()
+        session.start_loop(RUNTIME.loop_rate_hz)
     app = App(server, session, ui, f"http://{host}:{server.get_port()}")
     if status_path is not None:
         from app.status import StatusFile

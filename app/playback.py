@@ -31,6 +31,7 @@ import numpy as np
 from sdsrm.manifolds import UnitQuaternion, quat_angle, quat_conjugate, quat_log, quat_multiply, quat_slerp
 from sdsrm.skill import DesiredPose
 
+from app.sim.defaults import RUNTIME
 from app.sim.kinesthetic import min_jerk, min_jerk_rate
 from app.sim.runner import TIME_SLACK_S, SkillStepper
 
@@ -117,11 +118,11 @@ class Playback:
         sim: SimLike,
         *,
         start_pose: tuple[np.ndarray, np.ndarray] | None = None,
-        control_dt: float = 0.01,
+        control_dt: float = RUNTIME.app_control_dt_s,
         log_dt: float = 0.02,
         time_limit: float | None = None,
         max_trace: int = 3000,
-        approach_stiffness: tuple[float, float] = (1500.0, 100.0),
+        approach_stiffness: tuple[float, float] = RUNTIME.approach_stiffness,
         converge_tol: tuple[float, float] = (0.002, 0.02),
     ) -> None:
         self.skill = skill

@@ -56,7 +56,7 @@ Simulation (:mod:`app.sim.simulation`), no viser
     ``sim.ee_pose() -> (p (3,), q (4,))``, ``sim.ee_velocity() -> (v (3,), w (3,))``.
     ``sim.set_target(p_d, q_d, v_d=None, w_d=None, K_p=1000.0, K_o=150.0)``: stiffness a float
     or an SPD (3, 3) matrix, may change every call (variable impedance); raises ValueError.
-    ``sim.set_compliant_target(p, q, K_p=300.0, K_o=20.0)`` (alias ``sim.follow_handle``):
+    ``sim.set_compliant_target(p, q, K_p=500.0, K_o=40.0)`` (alias ``sim.follow_handle``):
     hand-guiding mode for kinesthetic recording; call it on each gizmo drag update.
     ``sim.apply_push(force (3,), duration_s, torque=None)``: external force at the TCP (and a
     torque on the hand) via ``xfrc_applied``.
@@ -104,6 +104,7 @@ from .panda import (
     STACK_GOAL_JOINTS,
     STACK_GOAL_P,
     STACK_GOAL_Q,
+    STACK_MOVED_GOAL_P,
     STACK_START_JOINTS,
     STACK_START_P,
     TCP_SITE,
@@ -137,6 +138,7 @@ __all__ = [
     "STACK_GOAL_JOINTS",
     "STACK_GOAL_P",
     "STACK_GOAL_Q",
+    "STACK_MOVED_GOAL_P",
     "STACK_START_JOINTS",
     "STACK_START_P",
     "TCP_SITE",

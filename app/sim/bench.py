@@ -22,6 +22,7 @@ from collections.abc import Callable, Sequence
 import mujoco
 import numpy as np
 
+from .defaults import RUNTIME
 from .simulation import PandaSim
 
 
@@ -38,13 +39,14 @@ def _track(every: int) -> Callable[[PandaSim, float], None]:
         for k in range(0, round(seconds * 1000), every):
             t = k * 1e-3
             c, s = np.cos(om * t), np.sin(om * t)
-            stiff = np.diag([1000.0 + 200.0 * s, 1000.0, 1000.0 - 200.0 * c])
+            k_p, k_o = RUNTIME.goal_stiffness
+            stiff = np.diag([k_p + 200.0 * s, k_p, k_p - 200.0 * c])
             sim.set_target(
                 centre + radius * np.array([0.0, c, s]),
                 q0,
                 v_d=speed * np.array([0.0, -s, c]),
                 K_p=stiff,
-                K_o=150.0,
+                K_o=k_o,
             )
             sim.step(every)
 

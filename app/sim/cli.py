@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .defaults import RUNTIME
+
 
 def _info() -> None:
     from .panda import ARM_JOINT_NAMES, panda_urdf_path, scene_objects
@@ -49,7 +51,8 @@ def _stack(argv: Sequence[str]) -> int:
     parser.add_argument("--plots", type=Path, metavar="DIR", help="write PNG plots to DIR")
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the per-run figures to FILE")
     parser.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated seconds per run (default 10)")
-    parser.add_argument("--skill-rate", type=float, default=50.0, metavar="HZ", help="skill update rate, a divisor of 1000 (default 50)")
+    parser.add_argument("--skill-rate", type=float, default=RUNTIME.experiment_skill_rate_hz, metavar="HZ",
+                        help=f"skill update rate, a divisor of 1000 (default {RUNTIME.experiment_skill_rate_hz:g})")
     parser.add_argument("--seed", type=int, default=0, help="seed of the demonstrations and the GMMs (default 0)")
     parser.add_argument("--runs", nargs="+", choices=list(RUNS), default=list(RUNS), help="runs to execute (default all)")
     parser.add_argument("--push-force", type=float, nargs=3, metavar=("FX", "FY", "FZ"), help="push run: force (N, base frame; default 0 25 0)")
@@ -94,7 +97,8 @@ def _drill(argv: Sequence[str]) -> int:
     parser.add_argument("--after", type=float, default=3.0, metavar="S", help="simulated time after the release (default 3 s)")
     parser.add_argument("--demos", type=int, default=3, metavar="N", help="number of demonstrations (default 3)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the demonstrations and the GMMs (default 0)")
-    parser.add_argument("--skill-rate", type=float, default=50.0, metavar="HZ", help="skill update rate, a divisor of 1000 (default 50)")
+    parser.add_argument("--skill-rate", type=float, default=RUNTIME.experiment_skill_rate_hz, metavar="HZ",
+                        help=f"skill update rate, a divisor of 1000 (default {RUNTIME.experiment_skill_rate_hz:g})")
     parser.add_argument(
         "--closed-loop-load", action="store_true", help="step the skill with the measured pose during the load too (it gives way)"
     )

@@ -36,6 +36,7 @@ from scipy.linalg.lapack import dtrtri as _dtrtri
 
 from sdsrm.manifolds import quat_rotation_vector
 
+from .defaults import RUNTIME
 from .panda import ARM_JOINT_NAMES, HOME_Q, TCP_SITE
 
 __all__ = ["CartesianImpedanceController", "check_stiffness", "orientation_error"]
@@ -198,7 +199,7 @@ class CartesianImpedanceController:
         self.q_d: Array = np.array([1.0, 0.0, 0.0, 0.0])
         self.v_d: Array = self._xdot_d[:3]
         self.w_d: Array = self._xdot_d[3:]
-        self.set_stiffness(1000.0, 150.0)
+        self.set_stiffness(*RUNTIME.goal_stiffness)
 
     # ------------------------------------------------------------------ configuration
     def set_target(
@@ -220,7 +221,8 @@ class CartesianImpedanceController:
         p_d : array, shape (3,)
             Position (m).
         q_d : array, shape (4,)
-            Unit quaternion ``(w, x, y, z)`` (norm within 1e-3 of 1); renormalised.
+            Unit quaternion ``(w, x, y, z)`` (norm within ``RUNTIME.unit_norm_tolerance`` of 1,
+            :mod:`app.sim.defaults`); renormalised.
         v_d, w_d : array, shape (3,), optional
             Linear (m/s) and angular (rad/s) velocity feed-forward; default zero.
         K_p, K_o : float or array, shape (3, 3), optional
@@ -229,7 +231,7 @@ class CartesianImpedanceController:
         p = _check_vec(p_d, 3, "p_d")
         q = _check_vec(q_d, 4, "q_d")
         n = math.sqrt(float(q @ q))
-        if abs(n - 1.0) > 1e-3:
+        if abs(n - 1.0) > RUNTIME.unit_norm_tolerance:
             raise ValueError(f"q_d must be a unit quaternion (w, x, y, z), got norm {n:.6g}")
         v = None if v_d is None else _check_vec(v_d, 3, "v_d")
         w = None if w_d is None else _check_vec(w_d, 3, "w_d")

@@ -63,6 +63,7 @@ from numpy.typing import NDArray
 from sdsrm.manifolds import quat_from_rotvec, quat_multiply, quat_rotation_vector
 from sdsrm.skill import PoseSkill
 
+from .defaults import RUNTIME
 from .kinesthetic import PoseDemos, human_reference, random_unit, record_demos
 from .panda import (
     DRILL_GOAL_P,
@@ -150,7 +151,7 @@ def _drilling_reference(
     return human_reference(rng, waypoints, q_start, goal_q, duration, rotation_start=0.2, rotation_end=(0.70, 0.80))
 
 
-def record_drilling_demos(n_demos: int = 3, seed: int = 0, rate_hz: float = 50.0, sim: PandaSim | None = None) -> PoseDemos:
+def record_drilling_demos(n_demos: int = 3, seed: int = 0, rate_hz: float = RUNTIME.demo_rate_hz, sim: PandaSim | None = None) -> PoseDemos:
     """Record simulated kinesthetic drilling demonstrations (see the module docstring).
 
     Parameters
@@ -291,9 +292,9 @@ def run_drilling(
     load_duration_s: float = 4.0,
     after_load_s: float = 3.0,
     hold_plan: bool = True,
-    skill_rate_hz: float = 50.0,
+    skill_rate_hz: float = RUNTIME.experiment_skill_rate_hz,
     n_components: int = 10,
-    demo_rate_hz: float = 50.0,
+    demo_rate_hz: float = RUNTIME.demo_rate_hz,
     progress: bool = False,
 ) -> DrillingResults:
     """The drilling experiment in simulation (see the module docstring).

@@ -29,7 +29,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from sdsrm.skill import PoseSkill
 
-from .panda import STACK_GOAL_P, STACK_GOAL_Q
+from .defaults import RUNTIME
+from .panda import STACK_GOAL_P, STACK_GOAL_Q, STACK_MOVED_GOAL_P
 from .runner import RunResult, RunSpec, execute, reach_time
 from .simulation import PandaSim
 from .stacking import StackingDemos, record_stacking_demos
@@ -58,7 +59,7 @@ def _unit(q: Sequence[float]) -> Array:
 ROTATED_RACK_Q = _unit([-0.58, 0.37, 0.63, 0.35])
 RUNS: dict[str, RunSpec] = {
     "original": RunSpec("original", STACK_GOAL_P.copy(), STACK_GOAL_Q.copy()),
-    "moved": RunSpec("moved", np.array([0.385, 0.143, 0.172]), STACK_GOAL_Q.copy()),
+    "moved": RunSpec("moved", STACK_MOVED_GOAL_P.copy(), STACK_GOAL_Q.copy()),
     "rotated": RunSpec("rotated", np.array([0.469, 0.200, 0.165]), ROTATED_RACK_Q),
     "push": RunSpec("push", STACK_GOAL_P.copy(), STACK_GOAL_Q.copy(), np.array([0.0, 25.0, 0.0]), feedback=False),
 }
@@ -140,10 +141,10 @@ def _push_analysis(push: RunResult, reference: RunResult) -> None:
 def run_stacking(
     runs: Sequence[str] = ("original", "moved", "rotated", "push"),
     duration_s: float = 10.0,
-    skill_rate_hz: float = 50.0,
+    skill_rate_hz: float = RUNTIME.experiment_skill_rate_hz,
     seed: int = 0,
     n_components: int = 10,
-    demo_rate_hz: float = 50.0,
+    demo_rate_hz: float = RUNTIME.demo_rate_hz,
     push_force: ArrayLike | None = None,
     push_start_s: float | None = None,
     push_duration_s: float | None = None,

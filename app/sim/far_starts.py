@@ -19,10 +19,8 @@ import numpy as np
 from sdsrm.manifolds import UnitQuaternion
 from sdsrm.skill import MOTION_OPTIONS, SPEED_LIMIT_FACTOR, PoseSkill
 
+from .panda import STACK_MOVED_GOAL_P as MOVED_GOAL_P
 from .stacking import make_stacking_demos
-
-#: The moved rack of the paper's goal-switching run (see :mod:`app.sim.experiment`).
-MOVED_GOAL_P = np.array([0.385, 0.143, 0.172])
 
 #: (label, motion options, speed-limit factor): from SDSRM's defaults to the skill's.
 SETTINGS: list[tuple[str, dict[str, float], float | None]] = [
@@ -70,7 +68,7 @@ def measure_far_starts(
     rows : list of FarStartFigures
         One per setting of ``settings`` (default :data:`SETTINGS`).
     """
-    ps, qs, dt = make_stacking_demos(n_demos=3, seed=seed, rate_hz=50)
+    ps, qs, dt = make_stacking_demos(n_demos=3, seed=seed)
     rng = np.random.default_rng(seed)
     picks = rng.integers(len(ps), size=n_starts)
     dirs = rng.normal(size=(n_starts, 3))

@@ -31,6 +31,7 @@ from scipy.ndimage import gaussian_filter1d
 
 from sdsrm.manifolds import quat_angle, quat_conjugate, quat_exp, quat_from_rotvec, quat_log, quat_multiply, quat_rotation_vector
 
+from .defaults import RUNTIME
 from .simulation import PandaSim
 
 __all__ = [
@@ -48,10 +49,9 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-PHYSICS_DT = 1e-3
+PHYSICS_DT = RUNTIME.physics_dt_s
 """Rate of the references and of the recording loop (s): the physics step."""
-_TRACK_K_P = 1000.0  # a firm hand guiding the robot: N/m
-_TRACK_K_O = 150.0  # Nm/rad
+_TRACK_K_P, _TRACK_K_O = RUNTIME.goal_stiffness  # a firm hand guiding the robot: N/m, Nm/rad
 
 StartPose = Callable[[int, np.random.Generator, Array, Array], tuple[Array, Array]]
 """``start(d, rng, goal_p, goal_q) -> (p_start (3,), q_start (4,))`` of demonstration ``d``."""
@@ -298,7 +298,7 @@ def record_demos(
     every = int(round(every))
     goal_p = np.asarray(goal_p, dtype=float)
     goal_q = np.asarray(goal_q, dtype=float)
-    if goal_p.shape != (3,) or goal_q.shape != (4,) or abs(np.linalg.norm(goal_q) - 1.0) > 1e-3:
+    if goal_p.shape != (3,) or goal_q.shape != (4,) or abs(np.linalg.norm(goal_q) - 1.0) > RUNTIME.unit_norm_tolerance:
         raise ValueError("goal_p must have shape (3,) and goal_q be a unit quaternion (w, x, y, z)")
     goal_q = goal_q / np.linalg.norm(goal_q)
     rng = np.random.default_rng(seed)

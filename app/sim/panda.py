@@ -32,6 +32,8 @@ from numpy.typing import NDArray
 
 from sdsrm.manifolds import quat_from_axis_angle
 
+from .defaults import RUNTIME
+
 __all__ = [
     "ARM_JOINT_NAMES",
     "CONTAINER_CENTER",
@@ -53,6 +55,7 @@ __all__ = [
     "SCENES",
     "STACK_GOAL_JOINTS",
     "STACK_GOAL_P",
+    "STACK_MOVED_GOAL_P",
     "STACK_GOAL_Q",
     "STACK_START_JOINTS",
     "STACK_START_P",
@@ -101,7 +104,7 @@ JOINT_ARMATURE.setflags(write=False)
 TCP_SITE = "panda_hand_tcp"
 """Name of the MuJoCo site at the URDF frame ``panda_hand_tcp`` (the controlled point)."""
 HAND_BODY = "panda_hand"
-TIMESTEP = 1e-3
+TIMESTEP = RUNTIME.physics_dt_s
 """Physics time step (s)."""
 
 STACK_GOAL_P: Array = np.array([0.474, 0.185, 0.155])
@@ -112,6 +115,9 @@ STACK_GOAL_Q: Array = np.array([-0.520, 0.542, 0.442, 0.491]) / np.linalg.norm(
 )
 """The paper's stacking goal orientation ``(w, x, y, z)``, normalised, shape (4,)."""
 STACK_GOAL_Q.setflags(write=False)
+STACK_MOVED_GOAL_P: Array = np.array([0.385, 0.143, 0.172])
+"""The paper's moved rack (goal switching, position only), shape (3,)."""
+STACK_MOVED_GOAL_P.setflags(write=False)
 
 # From home, the short way to the goal orientation (hand horizontal) drives joint 2 into its limit;
 # these configurations (damped least-squares IK on this model, rounded) put the elbow where the
@@ -504,7 +510,7 @@ def _check_vector(v: NDArray[np.floating], n: int, name: str) -> Array:
 def _check_quat(q: NDArray[np.floating], name: str) -> Array:
     a = _check_vector(q, 4, name)
     n = np.linalg.norm(a)
-    if abs(n - 1.0) > 1e-3:
+    if abs(n - 1.0) > RUNTIME.unit_norm_tolerance:
         raise ValueError(f"{name} must be a unit quaternion (w, x, y, z), got norm {n:.6g}")
     return a / n
 

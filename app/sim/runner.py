@@ -33,6 +33,8 @@ from numpy.typing import ArrayLike, NDArray
 from sdsrm.manifolds import quat_angle, quat_exp, quat_multiply
 from sdsrm.skill import DesiredPose, PoseSkill
 
+from .defaults import RUNTIME
+
 if TYPE_CHECKING:
     from .simulation import PandaSim
 
@@ -290,7 +292,7 @@ def execute(
     spec: RunSpec,
     start_joints: ArrayLike,
     duration_s: float = 10.0,
-    skill_rate_hz: float = 50.0,
+    skill_rate_hz: float = RUNTIME.experiment_skill_rate_hz,
 ) -> RunResult:
     """Execute ``skill`` towards ``spec``'s goal in ``sim`` (reset at ``start_joints``).
 

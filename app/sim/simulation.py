@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .controller import CartesianImpedanceController, _check_vec
+from .defaults import RUNTIME
 from .panda import (
     ARM_JOINT_NAMES,
     FINGER_JOINT_NAMES,
@@ -30,14 +31,10 @@ __all__ = ["COMPLIANT_K_O", "COMPLIANT_K_P", "DEFAULT_K_O", "DEFAULT_K_P", "Pand
 
 Array = NDArray[np.float64]
 
-DEFAULT_K_P = 1000.0
-"""Translational stiffness of the paper's stacking task (N/m)."""
-DEFAULT_K_O = 150.0
-"""Rotational stiffness of the paper's stacking task (Nm/rad)."""
-COMPLIANT_K_P = 300.0
-"""Translational stiffness of the hand-guiding mode (N/m)."""
-COMPLIANT_K_O = 20.0
-"""Rotational stiffness of the hand-guiding mode (Nm/rad)."""
+DEFAULT_K_P, DEFAULT_K_O = RUNTIME.goal_stiffness
+"""Translational (N/m) and rotational (Nm/rad) stiffness of the paper's stacking task."""
+COMPLIANT_K_P, COMPLIANT_K_O = RUNTIME.hand_guiding_stiffness
+"""Translational (N/m) and rotational (Nm/rad) stiffness of the hand-guiding mode."""
 
 
 class PandaSim:

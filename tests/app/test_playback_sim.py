@@ -6,6 +6,7 @@ import pytest
 pytest.importorskip("sdsrm.skill", reason="sdsrm.skill is not importable")
 
 from app.main import default_demos  # noqa: E402
+from app.sim import STACK_MOVED_GOAL_P  # noqa: E402
 from sdsrm.manifolds import quat_angle  # noqa: E402
 from app.session import Session  # noqa: E402
 from app.simlink import SimLink  # noqa: E402
@@ -63,7 +64,7 @@ def test_goal_switch_and_push(trained):
     s = trained
     s.play("current pose")
     run(s, 0.5)
-    new_p = np.array([0.385, 0.143, 0.172])  # the paper's switched goal
+    new_p = STACK_MOVED_GOAL_P.copy()  # the paper's switched goal
     s.set_goal(new_p, s.goal_q)
     run(s, 8.0)
     p, _ = s.sim.ee_pose()

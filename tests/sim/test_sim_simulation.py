@@ -9,6 +9,8 @@ import pytest
 
 from app.sim import (
     ARM_JOINT_NAMES,
+    COMPLIANT_K_P,
+    DEFAULT_K_P,
     HOME_Q,
     STACK_GOAL_P,
     STACK_GOAL_Q,
@@ -121,10 +123,11 @@ def test_compliant_mode_is_soft(sim: PandaSim) -> None:
     sim.reset()
     p0, q0 = sim.ee_pose()
     sim.set_compliant_target(p0, q0)
-    np.testing.assert_allclose(sim.controller.K_p, 300.0 * np.eye(3))
+    np.testing.assert_allclose(sim.controller.K_p, COMPLIANT_K_P * np.eye(3))
+    assert COMPLIANT_K_P < 0.6 * DEFAULT_K_P
     sim.apply_push([0.0, 0.0, 6.0], 2.0)
     sim.step(2000)
-    assert sim.ee_pose()[0][2] - p0[2] == pytest.approx(6.0 / 300.0, rel=0.05)
+    assert sim.ee_pose()[0][2] - p0[2] == pytest.approx(6.0 / COMPLIANT_K_P, rel=0.05)
     # Following a dragged handle: it gets there, with lag (critically damped at ~6 rad/s).
     sim.step(1000)
     target = p0 + np.array([0.05, 0.05, 0.0])
