@@ -28,10 +28,12 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from sdsrm.manifolds import UnitQuaternion
+from sdsrm.manifolds import UnitQuaternion, quat_angle, quat_conjugate, quat_log, quat_multiply, quat_slerp
 from sdsrm.skill import DesiredPose
 
-from app.quat import quat_conjugate, quat_distance, quat_exp, quat_log, quat_multiply, quat_slerp
+from app.sim.defaults import RUNTIME
+from app.sim.kinesthetic import min_jerk, min_jerk_rate
+from app.sim.runner import TIME_SLACK_S, SkillStepper
 
 _ROTATIONS = UnitQuaternion()
 
@@ -83,17 +85,6 @@ class Trace:
         }
 
 
-def _min_jerk_rate(s: float) -> float:
-    if s <= 0.0 or s >= 1.0:
-        return 0.0
-    return 30.0 * s * s * (1.0 - s) ** 2
-
-
-def _min_jerk(s: float) -> float:
-    s = min(max(s, 0.0), 1.0)
-    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
-
-
 class Playback:
     """Run a learned pose skill on a simulation.
 
@@ -127,11 +118,11 @@ class Playback:
         sim: SimLike,
         *,
         start_pose: tuple[np.ndarray, np.ndarray] | None = None,
-        control_dt: float = 0.01,
+        control_dt: float = RUNTIME.app_control_dt_s,
         log_dt: float = 0.02,
         time_limit: float | None = None,
         max_trace: int = 3000,
-        approach_stiffness: tuple[float, float] = (1500.0, 100.0),
+        approach_stiffness: tuple[float, float] = RUNTIME.approach_stiffness,
         converge_tol: tuple[float, float] = (0.002, 0.02),
     ) -> None:
         self.skill = skill
@@ -161,6 +152,7 @@ class Playback:
         self._paused_at: float | None = None
         self._message_before_pause = ""
         self._t_skill0 = sim.time  # set again when the skill takes over from the approach
+        self._stepper: SkillStepper | None = None  # the skill's clock and extrapolation, once it runs
         if start_pose is None:
             self.start_p, self.start_q = np.array(p_now), np.array(q_now)
             self._begin_skill()
@@ -168,7 +160,7 @@ class Playback:
             self.start_p = np.asarray(start_pose[0], dtype=float)
             self.start_q = np.asarray(start_pose[1], dtype=float)
             dist_p = float(np.linalg.norm(self.start_p - p_now))
-            dist_q = quat_distance(self.start_q, q_now)
+            dist_q = float(quat_angle(self.start_q, q_now))
             if dist_p < 0.005 and dist_q < 0.03:
                 self._begin_skill()
             else:
@@ -180,7 +172,11 @@ class Playback:
     def _begin_skill(self) -> None:
         # The generator starts at the measured hand pose: the skill closes the loop from there.
         p, q = self.sim.ee_pose()
-        self.rep = self.skill.start(np.asarray(p, float), np.asarray(q, float))
+        rep = self.skill.start(np.asarray(p, float), np.asarray(q, float))
+        # The first skill step is on the control clock; until then the approach's last desired
+        # pose is held (none when starting at once: the first step is due now).
+        self._stepper = SkillStepper(rep, self.control_dt, start_time=self._t_desired,
+                                     first_step_at=self._next_control, desired=self.desired)
         self.phase = "running"
         self._t_skill0 = self.sim.time
         self.message = "Reproducing the skill"
@@ -227,6 +223,8 @@ class Playback:
             if self._converged_since is not None:
                 self._converged_since += held
             self._next_control = self._next_log = self.sim.time
+            if self._stepper is not None:
+                self._stepper.skip_pause(held, self.sim.time)
             self.message = self._message_before_pause
 
     def stop(self, message: str = "Stopped") -> None:
@@ -248,35 +246,37 @@ class Playback:
             t = self.sim.time
             if self.phase == "done" or self._paused_at is not None:
                 return
-            if t + 1e-9 >= self._next_control:
-                self._next_control += self.control_dt
-                if self._next_control < t:
-                    self._next_control = t + self.control_dt
-                if self.phase == "approach":
+            if self.phase == "approach":
+                if t + TIME_SLACK_S >= self._next_control:
+                    self._next_control += self.control_dt
+                    if self._next_control < t:
+                        self._next_control = t + self.control_dt
                     self._tick_approach(t)
-                else:
-                    p, q = self.sim.ee_pose()
-                    d = self.rep.step(self.control_dt, measured_p=p, measured_q=q)
-                    self.desired = d
-                    self._t_desired = t
+                    self._note_first_command(t)
+            else:
+                stepper = self._stepper
+                assert stepper is not None  # set when the phase became "running"
+                p, q = self.sim.ee_pose() if stepper.due(t) else (None, None)
+                cmd = stepper.tick(t, p, q)
+                d = self.desired = cmd.desired
+                if cmd.stepped:
                     self._check_done(t, p, q)
-                if self.moved_at is None:
-                    self.moved_at = t
-                    self.moved_wall = time.perf_counter()
-            if self.phase == "running" and self.desired is not None:
-                d = self.desired
-                h = t - self._t_desired
-                p_d = np.asarray(d.p, float) + h * np.asarray(d.v, float)
-                q_d = quat_multiply(quat_exp(0.5 * h * np.asarray(d.w, float)), np.asarray(d.q, float))
-                self.sim.set_target(p_d, q_d, d.v, d.w, d.K_p, d.K_o)
+                    self._note_first_command(t)
+                if self.phase == "running":
+                    self.sim.set_target(cmd.p, cmd.q, d.v, d.w, d.K_p, d.K_o)
             self._log(t)
+
+    def _note_first_command(self, t: float) -> None:
+        if self.moved_at is None:
+            self.moved_at = t
+            self.moved_wall = time.perf_counter()
 
     def _tick_approach(self, t: float) -> None:
         T = self._approach_T
         s = (t - self._t0) / T
         p0, q0 = self._approach_from
-        a = _min_jerk(s)
-        da = _min_jerk_rate(s) / T
+        a = float(min_jerk(s))
+        da = float(min_jerk_rate(s)) / T
         p_d = (1 - a) * p0 + a * self.start_p
         v_d = da * (self.start_p - p0)
         q_d = quat_slerp(q0, self.start_q, a)
@@ -288,7 +288,7 @@ class Playback:
         self.sim.set_target(p_d, q_d, v_d, w_d, kp * np.eye(3), ko * np.eye(3))
         if s >= 1.0:
             p, q = self.sim.ee_pose()
-            settled = float(np.linalg.norm(p - self.start_p)) < 0.004 and quat_distance(q, self.start_q) < 0.03
+            settled = float(np.linalg.norm(p - self.start_p)) < 0.004 and quat_angle(q, self.start_q) < 0.03
             if settled or s > 2.0:
                 self._begin_skill()
 
@@ -301,7 +301,7 @@ class Playback:
         goal_p = np.asarray(self.skill.goal_position, dtype=float)
         goal_q = np.asarray(self.skill.goal_orientation, dtype=float)
         err_p = float(np.linalg.norm(p - goal_p))
-        err_q = quat_distance(q, goal_q)
+        err_q = float(quat_angle(q, goal_q))
         self.goal_error = (err_p, err_q)
         if err_p < self.converge_tol[0] and err_q < self.converge_tol[1]:
             if self._converged_since is None:

@@ -34,6 +34,9 @@ from scipy.linalg.lapack import dpotrf as _dpotrf
 from scipy.linalg.lapack import dsyev as _dsyev
 from scipy.linalg.lapack import dtrtri as _dtrtri
 
+from sdsrm.manifolds import quat_rotation_vector
+
+from .defaults import RUNTIME
 from .panda import ARM_JOINT_NAMES, HOME_Q, TCP_SITE
 
 __all__ = ["CartesianImpedanceController", "check_stiffness", "orientation_error"]
@@ -83,7 +86,7 @@ def check_stiffness(k: ArrayLike, name: str) -> Array:
 def orientation_error(q_d: ArrayLike, q: ArrayLike) -> Array:
     """Full-angle rotation vector from ``q`` to ``q_d`` (world frame), the short way.
 
-    Equals ``2 * sdsrm.manifolds.quat_log(quat_multiply(s q_d, quat_conjugate(q)))`` with
+    :func:`sdsrm.manifolds.quat_rotation_vector`: ``2 log(s q_d * conj(q))`` with
     ``s = sign(q_d . q)``.
 
     Parameters
@@ -98,21 +101,7 @@ def orientation_error(q_d: ArrayLike, q: ArrayLike) -> Array:
     """
     q_d = _check_vec(q_d, 4, "q_d")
     q = _check_vec(q, 4, "q")
-    return _rotvec_error(*q_d.tolist(), *q.tolist())
-
-
-def _rotvec_error(dw: float, dx: float, dy: float, dz: float, w: float, x: float, y: float, z: float) -> Array:
-    # e = q_d * conj(q); scalar part = q_d . q. Plain floats and math: numpy is slower for 4 numbers.
-    ew = dw * w + dx * x + dy * y + dz * z
-    ex = -dw * x + dx * w - dy * z + dz * y
-    ey = -dw * y + dx * z + dy * w - dz * x
-    ez = -dw * z - dx * y + dy * x + dz * w
-    if ew < 0.0:  # -q_d is the same rotation, closer to q
-        ew, ex, ey, ez = -ew, -ex, -ey, -ez
-    s = math.sqrt(ex * ex + ey * ey + ez * ez)
-    # 2 atan2(s, w) / s -> 2 / w as s -> 0 (and w -> 1 on unit quaternions)
-    k = 2.0 * math.atan2(s, ew) / s if s > 1e-12 else 2.0
-    return np.array((k * ex, k * ey, k * ez))
+    return quat_rotation_vector(q_d, q)
 
 
 class CartesianImpedanceController:
@@ -210,7 +199,7 @@ class CartesianImpedanceController:
         self.q_d: Array = np.array([1.0, 0.0, 0.0, 0.0])
         self.v_d: Array = self._xdot_d[:3]
         self.w_d: Array = self._xdot_d[3:]
-        self.set_stiffness(1000.0, 150.0)
+        self.set_stiffness(*RUNTIME.goal_stiffness)
 
     # ------------------------------------------------------------------ configuration
     def set_target(
@@ -232,7 +221,8 @@ class CartesianImpedanceController:
         p_d : array, shape (3,)
             Position (m).
         q_d : array, shape (4,)
-            Unit quaternion ``(w, x, y, z)`` (norm within 1e-3 of 1); renormalised.
+            Unit quaternion ``(w, x, y, z)`` (norm within ``RUNTIME.unit_norm_tolerance`` of 1,
+            :mod:`app.sim.defaults`); renormalised.
         v_d, w_d : array, shape (3,), optional
             Linear (m/s) and angular (rad/s) velocity feed-forward; default zero.
         K_p, K_o : float or array, shape (3, 3), optional
@@ -241,7 +231,7 @@ class CartesianImpedanceController:
         p = _check_vec(p_d, 3, "p_d")
         q = _check_vec(q_d, 4, "q_d")
         n = math.sqrt(float(q @ q))
-        if abs(n - 1.0) > 1e-3:
+        if abs(n - 1.0) > RUNTIME.unit_norm_tolerance:
             raise ValueError(f"q_d must be a unit quaternion (w, x, y, z), got norm {n:.6g}")
         v = None if v_d is None else _check_vec(v_d, 3, "v_d")
         w = None if w_d is None else _check_vec(w_d, 3, "w_d")
@@ -321,7 +311,7 @@ class CartesianImpedanceController:
         e = self._e
         e[:3] = self.p_d - data.site_xpos[self.site_id]
         mujoco.mju_mat2Quat(self._quat, data.site_xmat[self.site_id])
-        e[3:] = _rotvec_error(*self.q_d.tolist(), *self._quat.tolist())
+        e[3:] = quat_rotation_vector(self.q_d, self._quat)
         qvel = data.qvel
         F = self._K @ e + D @ (self._xdot_d - J @ qvel)
 

@@ -29,8 +29,9 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d
 
-from sdsrm.manifolds import quat_conjugate, quat_exp, quat_log, quat_multiply
+from sdsrm.manifolds import quat_angle, quat_conjugate, quat_exp, quat_from_rotvec, quat_log, quat_multiply, quat_rotation_vector
 
+from .defaults import RUNTIME
 from .simulation import PandaSim
 
 __all__ = [
@@ -40,18 +41,17 @@ __all__ = [
     "ReferenceDesign",
     "human_reference",
     "min_jerk",
+    "min_jerk_rate",
     "random_unit",
     "record_demos",
-    "rotvec_quat",
     "smooth_noise",
 ]
 
 Array = NDArray[np.float64]
 
-PHYSICS_DT = 1e-3
+PHYSICS_DT = RUNTIME.physics_dt_s
 """Rate of the references and of the recording loop (s): the physics step."""
-_TRACK_K_P = 1000.0  # a firm hand guiding the robot: N/m
-_TRACK_K_O = 150.0  # Nm/rad
+_TRACK_K_P, _TRACK_K_O = RUNTIME.goal_stiffness  # a firm hand guiding the robot: N/m, Nm/rad
 
 StartPose = Callable[[int, np.random.Generator, Array, Array], tuple[Array, Array]]
 """``start(d, rng, goal_p, goal_q) -> (p_start (3,), q_start (4,))`` of demonstration ``d``."""
@@ -96,9 +96,14 @@ def min_jerk(s: ArrayLike) -> Array:
     return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
 
 
-def rotvec_quat(rotvec: ArrayLike) -> Array:
-    """Unit quaternion(s) ``(w, x, y, z)`` of full-angle rotation vector(s), shape (..., 3) -> (..., 4)."""
-    return quat_exp(0.5 * np.asarray(rotvec, dtype=float))
+def min_jerk_rate(s: ArrayLike) -> Array:
+    """Derivative ``30 s^2 (1 - s)^2`` of :func:`min_jerk` with respect to ``s``; zero outside (0, 1).
+
+    Divide by the duration for the rate in time.
+    """
+    s = np.asarray(s, dtype=float)
+    inside = (s > 0.0) & (s < 1.0)
+    return np.where(inside, 30.0 * s**2 * (1.0 - s) ** 2, 0.0)
 
 
 def random_unit(rng: np.random.Generator) -> Array:
@@ -211,7 +216,7 @@ def human_reference(
     sigma = tremor_smoothing_s / PHYSICS_DT
     positions = positions + window[:, None] * smooth_noise(rng, n, tremor_m, sigma)
     tremor = window[:, None] * smooth_noise(rng, n, tremor_rad, sigma)
-    orientations = quat_multiply(rotvec_quat(tremor), orientations)
+    orientations = quat_multiply(quat_from_rotvec(tremor), orientations)
     return positions, orientations
 
 
@@ -219,9 +224,7 @@ def _twist(positions: Array, orientations: Array, dt: float) -> tuple[Array, Arr
     """Finite-difference linear and (full-angle, base-frame) angular velocities."""
     v = np.gradient(positions, dt, axis=0)
     w = np.zeros_like(v)
-    rel = quat_multiply(orientations[1:], quat_conjugate(orientations[:-1]))
-    rel = np.where(rel[:, :1] < 0, -rel, rel)
-    w[:-1] = 2.0 * quat_log(rel) / dt
+    w[:-1] = quat_rotation_vector(orientations[1:], orientations[:-1]) / dt
     w[-1] = w[-2] if len(w) > 1 else 0.0
     return v, w
 
@@ -295,7 +298,7 @@ def record_demos(
     every = int(round(every))
     goal_p = np.asarray(goal_p, dtype=float)
     goal_q = np.asarray(goal_q, dtype=float)
-    if goal_p.shape != (3,) or goal_q.shape != (4,) or abs(np.linalg.norm(goal_q) - 1.0) > 1e-3:
+    if goal_p.shape != (3,) or goal_q.shape != (4,) or abs(np.linalg.norm(goal_q) - 1.0) > RUNTIME.unit_norm_tolerance:
         raise ValueError("goal_p must have shape (3,) and goal_q be a unit quaternion (w, x, y, z)")
     goal_q = goal_q / np.linalg.norm(goal_q)
     rng = np.random.default_rng(seed)
@@ -351,7 +354,7 @@ def record_demos(
                 break
         pos, ori = np.array(rec_p), np.array(rec_q)
         err_p = np.linalg.norm(pos[-1] - goal_p)
-        err_q = np.degrees(2 * np.arccos(min(1.0, abs(float(ori[-1] @ goal_q)))))
+        err_q = np.degrees(quat_angle(ori[-1], goal_q))
         if err_p > 5e-3 or err_q > 1.0:
             raise ValueError(f"demo {d} ended {err_p * 1e3:.1f} mm / {err_q:.2f} deg from the goal: reference not reachable")
         out_p.append(pos)

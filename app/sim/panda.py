@@ -30,6 +30,10 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from sdsrm.manifolds import quat_from_axis_angle
+
+from .defaults import RUNTIME
+
 __all__ = [
     "ARM_JOINT_NAMES",
     "CONTAINER_CENTER",
@@ -51,6 +55,7 @@ __all__ = [
     "SCENES",
     "STACK_GOAL_JOINTS",
     "STACK_GOAL_P",
+    "STACK_MOVED_GOAL_P",
     "STACK_GOAL_Q",
     "STACK_START_JOINTS",
     "STACK_START_P",
@@ -99,7 +104,7 @@ JOINT_ARMATURE.setflags(write=False)
 TCP_SITE = "panda_hand_tcp"
 """Name of the MuJoCo site at the URDF frame ``panda_hand_tcp`` (the controlled point)."""
 HAND_BODY = "panda_hand"
-TIMESTEP = 1e-3
+TIMESTEP = RUNTIME.physics_dt_s
 """Physics time step (s)."""
 
 STACK_GOAL_P: Array = np.array([0.474, 0.185, 0.155])
@@ -110,6 +115,9 @@ STACK_GOAL_Q: Array = np.array([-0.520, 0.542, 0.442, 0.491]) / np.linalg.norm(
 )
 """The paper's stacking goal orientation ``(w, x, y, z)``, normalised, shape (4,)."""
 STACK_GOAL_Q.setflags(write=False)
+STACK_MOVED_GOAL_P: Array = np.array([0.385, 0.143, 0.172])
+"""The paper's moved rack (goal switching, position only), shape (3,)."""
+STACK_MOVED_GOAL_P.setflags(write=False)
 
 # From home, the short way to the goal orientation (hand horizontal) drives joint 2 into its limit;
 # these configurations (damped least-squares IK on this model, rounded) put the elbow where the
@@ -300,12 +308,6 @@ def load_visual_urdf() -> yourdfpy.URDF:  # import kept lazy: MuJoCo-only users 
     )
 
 
-def _axis_angle_quat(axis: Array, angle: float) -> Array:
-    axis = np.asarray(axis, dtype=float)
-    axis = axis / np.linalg.norm(axis)
-    return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
-
-
 def scene_objects(
     scene: Scene = "stack",
     goal_p: NDArray[np.floating] | None = None,
@@ -402,7 +404,7 @@ def _stack_objects(gp: Array, gq: Array) -> list[SceneObject]:
         approach = np.array([0.0, 1.0, 0.0])
     approach /= np.linalg.norm(approach)
     yaw = np.arctan2(approach[1], approach[0]) - np.pi / 2  # rack local +y = approach direction
-    rack_q = _axis_angle_quat(np.array([0.0, 0.0, 1.0]), yaw)
+    rack_q = quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw)
     c, s = np.cos(yaw), np.sin(yaw)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
@@ -427,7 +429,7 @@ def _stack_objects(gp: Array, gq: Array) -> list[SceneObject]:
             "cylinder",
             (BOTTLE_RADIUS, BOTTLE_HALF_HEIGHT),
             np.zeros(3),
-            _axis_angle_quat(np.array([0.0, 1.0, 0.0]), np.pi / 2),
+            quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), np.pi / 2),
             (0.20, 0.55, 0.30, 0.9),
             parent=TCP_SITE,
         ),
@@ -508,7 +510,7 @@ def _check_vector(v: NDArray[np.floating], n: int, name: str) -> Array:
 def _check_quat(q: NDArray[np.floating], name: str) -> Array:
     a = _check_vector(q, 4, name)
     n = np.linalg.norm(a)
-    if abs(n - 1.0) > 1e-3:
+    if abs(n - 1.0) > RUNTIME.unit_norm_tolerance:
         raise ValueError(f"{name} must be a unit quaternion (w, x, y, z), got norm {n:.6g}")
     return a / n
 
