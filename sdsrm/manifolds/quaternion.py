@@ -369,7 +369,7 @@ def quat_angle(a: ArrayLike, b: ArrayLike) -> Array:
     if _is_single(a, 4) and _is_single(b, 4):
         aw, ax, ay, az = a.tolist()
         w, x, y, z = _mul_1((aw, -ax, -ay, -az), b.tolist())
-        return np.float64(2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w)))
+        return np.asarray(2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w)))
     rel = quat_multiply(quat_conjugate(a), b)
     return 2.0 * np.arctan2(np.linalg.norm(rel[..., 1:], axis=-1), np.abs(rel[..., 0]))
 
@@ -419,11 +419,11 @@ def quat_slerp(a: ArrayLike, b: ArrayLike, s: ArrayLike) -> Array:
     array, shape (..., 4)
         ``a`` (normalised) at ``s = 0``; the rotation of ``b`` at ``s = 1``.
     """
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
-    b = b / np.linalg.norm(b, axis=-1, keepdims=True)
-    b = np.where((np.einsum("...i,...i->...", a, b) < 0.0)[..., None], -b, b)
-    step = np.asarray(s, dtype=float)[..., None] * quat_log(quat_multiply(b, quat_conjugate(a)))
-    q = quat_multiply(quat_exp(step), a)
+    a_arr: Array = np.asarray(a, dtype=float)
+    b_arr: Array = np.asarray(b, dtype=float)
+    a_unit: Array = a_arr / np.linalg.norm(a_arr, axis=-1, keepdims=True)
+    b_unit: Array = b_arr / np.linalg.norm(b_arr, axis=-1, keepdims=True)
+    b_near = np.where((np.einsum("...i,...i->...", a_unit, b_unit) < 0.0)[..., None], -b_unit, b_unit)
+    step = np.asarray(s, dtype=float)[..., None] * quat_log(quat_multiply(b_near, quat_conjugate(a_unit)))
+    q = quat_multiply(quat_exp(step), a_unit)
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
