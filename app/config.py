@@ -64,6 +64,13 @@ GOAL_ROTATIONAL_STIFFNESS = Range(10.0, 500.0, 10.0, RUNTIME.goal_stiffness[1], 
 #: Push force (N) and how long a push lasts (s of simulated time).
 PUSH_FORCE = Range(5.0, 60.0, 5.0, 30.0, "N")
 PUSH_DURATION = Range(0.05, 2.0, 0.05, 0.25, "s")
+#: Playback speeds the GUI offers, in words, and the skill seconds per second each means.
+PLAYBACK_SPEEDS: dict[str, float] = {
+    "slow motion (half speed)": 0.5,
+    "as demonstrated": 1.0,
+    "faster (1.5 times)": 1.5,
+}
+DEFAULT_PLAYBACK_SPEED = "as demonstrated"
 #: How long the push arrow stays on screen at least (s of simulated time).
 PUSH_SHOWN_S = 1.5
 #: Goal orientation as roll, pitch, yaw (deg, extrinsic x-y-z) in the GUI's goal fields.

@@ -152,6 +152,7 @@ class Playback:
         self._paused_at: float | None = None
         self._message_before_pause = ""
         self._t_skill0 = sim.time  # set again when the skill takes over from the approach
+        self._speed = 1.0
         self._stepper: SkillStepper | None = None  # the skill's clock and extrapolation, once it runs
         if start_pose is None:
             self.start_p, self.start_q = np.array(p_now), np.array(q_now)
@@ -176,7 +177,7 @@ class Playback:
         # The first skill step is on the control clock; until then the approach's last desired
         # pose is held (none when starting at once: the first step is due now).
         self._stepper = SkillStepper(rep, self.control_dt, start_time=self._t_desired,
-                                     first_step_at=self._next_control, desired=self.desired)
+                                     first_step_at=self._next_control, desired=self.desired, speed=self._speed)
         self.phase = "running"
         self._t_skill0 = self.sim.time
         self.message = "Reproducing the skill"
@@ -190,6 +191,18 @@ class Playback:
     def elapsed(self) -> float:
         """Simulation seconds since the playback started."""
         return self.sim.time - self._t0
+
+    @property
+    def speed(self) -> float:
+        """Seconds of the skill per simulated second (1: the demonstrated pace)."""
+        return self._speed
+
+    @speed.setter
+    def speed(self, value: float) -> None:
+        with self._lock:
+            self._speed = float(value)
+            if self._stepper is not None:
+                self._stepper.speed = self._speed
 
     @property
     def paused(self) -> bool:

@@ -213,6 +213,8 @@ class Session:
         self.goal_presets = {name: (check_point(p, f"The goal preset {name!r}"),
                                     check_quaternion(q, f"The orientation of the goal preset {name!r}"))
                              for name, (p, q) in (goal_presets or {}).items()}
+        #: the playback speed's label (a key of :data:`app.config.PLAYBACK_SPEEDS`)
+        self.speed_choice = config.DEFAULT_PLAYBACK_SPEED
         #: pushes and goal changes of the current (or last) playback, oldest first
         self.marks: list[Mark] = []
         #: deleted demos and where their files went, for :meth:`undo_delete` (last one last)
@@ -859,6 +861,7 @@ class Session:
                 self.playback = Playback(self.skill, self.sim, start_pose=self._start_pose(choice))
             except Exception as exc:  # noqa: BLE001 - a learner error must not kill the GUI
                 return self.notify("error", f"Could not start the playback: {type(exc).__name__}: {exc}")
+            self.playback.speed = config.PLAYBACK_SPEEDS[self.speed_choice]
             self.mode = "playing"
             self.marks = []
             return self.notify("info", f"Playing from {choice}")
@@ -887,6 +890,16 @@ class Session:
                 self._stop_playback(None)
                 return self.notify("info", "Playback stopped")
             return self.notify("info", "Nothing to stop")
+
+    def set_speed(self, choice: str) -> Notice:
+        """Play at one of the speeds of :data:`app.config.PLAYBACK_SPEEDS` (also during playback)."""
+        if choice not in config.PLAYBACK_SPEEDS:
+            return self.notify("warning", f"Unknown speed {choice!r}; choose one of {', '.join(config.PLAYBACK_SPEEDS)}")
+        with self.lock:
+            self.speed_choice = choice
+            if self.playback is not None:
+                self.playback.speed = config.PLAYBACK_SPEEDS[choice]
+            return self.notify("info", f"Speed: {choice}")
 
     @property
     def paused(self) -> bool:
@@ -1080,7 +1093,7 @@ class Session:
         Keys: ``mode``, ``demos`` and ``visible_demos`` (counts), ``skill_trained``, ``skill``
         (the name of the skill in memory, or None), ``skill_saved``, ``skills`` (saved skills, count),
         ``sim_time`` (s), ``hand_position`` (m, base frame), ``goal_position`` (m) and
-        ``goal_orientation`` (``w, x, y, z``), None before a skill, ``paused``, ``frame_rate`` (Hz), ``realtime_factor``, ``notice`` (the last
+        ``goal_orientation`` (``w, x, y, z``), None before a skill, ``paused``, ``speed`` (skill seconds per second), ``frame_rate`` (Hz), ``realtime_factor``, ``notice`` (the last
         message: ``id``, ``level``, ``text``, or None).
         """
         with self.lock:
@@ -1099,6 +1112,7 @@ class Session:
                 "goal_position": None if self.goal_p is None else [float(v) for v in self.goal_p],
                 "goal_orientation": None if self.goal_q is None else [float(v) for v in self.goal_q],
                 "paused": self.paused,
+                "speed": config.PLAYBACK_SPEEDS[self.speed_choice],
                 "frame_rate": self.measured_frame_rate(),
                 "realtime_factor": self.measured_realtime_factor(),
                 "notice": None if last is None else {"id": last.id, "level": last.level, "text": last.text},

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
@@ -98,11 +98,15 @@ class SkillStepper:
         None when the first step is due at once.
     feedback : bool
         Whether the steps are given the measured pose.
+    speed : float
+        Seconds of the skill per simulated second, positive: each step advances the skill by
+        ``speed * control_dt`` and its twist is scaled alike, so 0.5 moves along the same path
+        at half the pace. May be changed between ticks.
 
     Attributes
     ----------
     desired : DesiredPose or None
-        The latest desired pose.
+        The latest desired pose (its twist already scaled by ``speed``).
     desired_time : float
         The simulated time at which it holds.
     """
@@ -116,9 +120,13 @@ class SkillStepper:
         first_step_at: float | None = None,
         desired: DesiredPose | None = None,
         feedback: bool = True,
+        speed: float = 1.0,
     ) -> None:
         if not (math.isfinite(control_dt) and control_dt > 0.0):
             raise ValueError(f"control_dt must be a positive number of seconds, got {control_dt}")
+        if not (math.isfinite(speed) and speed > 0.0):
+            raise ValueError(f"speed must be a positive number, got {speed}")
+        self.speed = float(speed)
         self.reproduction = reproduction
         self.control_dt = float(control_dt)
         self.feedback = bool(feedback)
@@ -169,10 +177,14 @@ class SkillStepper:
             self._next_step += self.control_dt
             if self._next_step < t:  # fell behind: the next step one period from now
                 self._next_step = t + self.control_dt
+            dt = self.control_dt * self.speed
             if self.feedback and not self._holding(t):
-                self.desired = self.reproduction.step(self.control_dt, measured_p=measured_p, measured_q=measured_q)
+                d = self.reproduction.step(dt, measured_p=measured_p, measured_q=measured_q)
             else:
-                self.desired = self.reproduction.step(self.control_dt)
+                d = self.reproduction.step(dt)
+            if self.speed != 1.0:  # the same path at another pace: the twist scales with it
+                d = replace(d, v=self.speed * np.asarray(d.v, float), w=self.speed * np.asarray(d.w, float))
+            self.desired = d
             self.desired_time = t
         p, q = self.extrapolate(t - self.desired_time)
         return SkillCommand(p, q, self.desired, stepped)

@@ -146,6 +146,9 @@ class AppUI:
                                             hint="Hold the robot where it is; press again to resume (space)")
             self.btn_stop = gui.add_button("Stop", icon=viser.Icon.PLAYER_STOP, hint="End the playback")
             self.start_dd = gui.add_dropdown("Start from", options=s.start_options(), initial_value=s.start_choice)
+            self.speed_dd = gui.add_dropdown("Speed", options=list(config.PLAYBACK_SPEEDS),
+                                             initial_value=s.speed_choice,
+                                             hint="How fast the robot moves along the learned path, also while it plays")
             self.drag_buttons = gui.add_button_group("Drag", options=_DRAG_TARGETS)
             self.drag_md = gui.add_markdown("")
             with gui.add_folder("Goal"):
@@ -366,6 +369,11 @@ class AppUI:
         @g(self.btn_stop_recording.on_click)
         def _(event: Any) -> None:
             self._tell(event, s.stop())
+
+        @g(self.speed_dd.on_update)
+        def _(event: Any) -> None:
+            if event.client is not None:
+                self._tell(event, s.set_speed(str(self.speed_dd.value)))
 
         @g(self.btn_pause.on_click)
         def _(event: Any) -> None:

@@ -372,3 +372,31 @@ def test_the_stiffness_legend_gives_the_numbers_at_the_hand(app):
     for _ in range(5):
         _frame(app)
     assert "N/m (stiffest / middle / softest)" in ui.legend_md.content
+
+
+def test_slow_motion_plays_the_same_path_at_half_the_pace(tmp_path):
+    def run(choice):
+        s = trained(tmp_path / choice.split()[0])
+        assert s.set_speed(choice).ok
+        s.play("first demo")  # the hand rests at the goal after recording: start where the demo did
+        for _ in range(1500):
+            s.advance(0.02)
+            if s.playback.converged:
+                break
+        assert s.playback.converged
+        return s.playback.converged_after, s.trace_arrays()
+
+    normal, normal_trace = run("as demonstrated")
+    slow, slow_trace = run("slow motion (half speed)")
+    assert slow == pytest.approx(2.0 * normal, rel=0.15)
+    # the same path: every slow sample lies near the normal path
+    gaps = np.linalg.norm(slow_trace["p_des"][:, None, :] - normal_trace["p_des"][None, :, :], axis=2).min(axis=1)
+    assert gaps.max() < 0.003
+
+
+def test_speed_changes_during_playback_and_refuses_unknown_words(tmp_path):
+    s = trained(tmp_path)
+    s.play("current pose")
+    assert s.set_speed("faster (1.5 times)").ok and s.playback.speed == 1.5
+    bad = s.set_speed("warp 9")
+    assert bad.level == "warning" and "Unknown speed" in bad.text and s.playback.speed == 1.5

@@ -126,3 +126,19 @@ def test_a_skipped_pause_leaves_the_extrapolation_where_it_stopped():
     p_after, _ = stepper.extrapolate(1.005 - stepper.desired_time)
     np.testing.assert_allclose(p_after, d.p + 0.005 * d.v)  # where the pause stopped it
     assert stepper.tick(1.005).stepped and len(rep.calls) == 2  # the next step is due at once
+
+
+
+def test_speed_scales_the_step_and_the_twist():
+    rep = RecordingRep()
+    stepper = SkillStepper(rep, 0.02, start_time=0.0, desired=rep.current, speed=0.5)
+    run(stepper, 100)
+    assert rep.calls and all(dt == pytest.approx(0.01) for dt, _ in rep.calls)  # half the skill time
+    np.testing.assert_allclose(stepper.desired.v, 0.5 * rep.current.v)
+    np.testing.assert_allclose(stepper.desired.w, 0.5 * rep.current.w)
+    np.testing.assert_array_equal(stepper.desired.p, rep.current.p)  # the path itself is the skill's
+    stepper.speed = 2.0
+    run(stepper, 300)  # the clock starts again at 0: the next step is due after 0.1 s
+    assert rep.calls[-1][0] == pytest.approx(0.04)
+    with pytest.raises(ValueError, match="speed"):
+        SkillStepper(rep, 0.02, start_time=0.0, desired=rep.current, speed=0.0)
