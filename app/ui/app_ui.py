@@ -26,7 +26,7 @@ from app.session import DEMONSTRATED_GOAL, Frame, Notice, Session
 from app.teaching import EXPLANATION, teaching_data
 from app.text import html_text, md
 from app.training import format_report
-from app.ui.scene import PALETTE, SceneView
+from app.ui.scene import GOAL_COLOR, PALETTE, SceneView
 
 #: How many stiffness ellipsoids are drawn along the predicted path.
 ELLIPSOIDS_ALONG_PATH = 10
@@ -598,7 +598,8 @@ class AppUI:
         self.hand_handle.visible = hand
         self.goal_handle.visible = goal
         what = "the goal (yellow ball)" if goal else "the hand" if hand else "nothing (the robot is busy)"
-        self.drag_md.content = f"You drag **{what}**. Drag the coloured rings to turn it."
+        self.drag_md.content = (f"You drag **{what}**: its ball moves freely (turn the view to go in depth), "
+                                "its arrows along one axis, its rings turn it.")
 
     def goal_from_fields(self) -> Notice | None:
         """Set the goal from the position and roll-pitch-yaw fields."""
@@ -635,9 +636,25 @@ class AppUI:
         self.goal_handle = sc.add_transform_controls("/goal_handle", scale=0.22, line_width=5.0,
                                                      position=gp, wxyz=gq, depth_test=False, opacity=1.0,
                                                      visible=False)
+        # Balls at the handles' centres: dragged, they move freely in the plane facing the camera
+        # (the gizmo's arrows move along one axis, its rings turn).
+        self.hand_grab = sc.add_icosphere("/hand_handle/grab", radius=0.03, color=(255, 60, 200), opacity=0.5,
+                                          cast_shadow=False, receive_shadow=False)
+        self.goal_grab = sc.add_icosphere("/goal_handle/grab", radius=0.032, color=GOAL_COLOR, opacity=0.6,
+                                          cast_shadow=False, receive_shadow=False)
         self._show_handles()
 
         g = self._guarded
+
+        @self.hand_grab.on_drag
+        async def _(event: Any) -> None:
+            self._dragging_handle = event.phase != "end"
+            self._tell(event, self.drag_by("Hand", np.subtract(event.end_position, event.start_position)))
+
+        @self.goal_grab.on_drag
+        async def _(event: Any) -> None:
+            self._dragging_goal = event.phase != "end"
+            self._tell(event, self.drag_by("Goal", np.subtract(event.end_position, event.start_position)))
 
         @g(self.hand_handle.on_update)
         def _(event: Any) -> None:
@@ -648,6 +665,30 @@ class AppUI:
         def _(event: Any) -> None:
             self._dragging_goal = event.phase != "end"
             self._tell(event, s.set_goal(self.goal_handle.position, self.goal_handle.wxyz))
+
+    def drag_by(self, target: str, delta: np.ndarray) -> Notice | None:
+        """Move the hand or the goal handle by ``delta`` (m), as a free drag of its ball does.
+
+        Refused (with a message) when that handle is not the one shown: the other one is hidden
+        so that nobody drags the robot while it plays.
+        """
+        hand, goal = self.handles_shown()
+        if target not in _DRAG_TARGETS:
+            raise InputError(f"Unknown drag target {target!r}; choose one of {', '.join(_DRAG_TARGETS)}")
+        if (target == "Hand" and not hand) or (target == "Goal" and not goal):
+            return self.session.notify("info", f"The {target.lower()} cannot be dragged now")
+        handle = self.hand_handle if target == "Hand" else self.goal_handle
+        step = np.asarray(delta, float).reshape(-1)
+        if step.shape != (3,) or not np.all(np.isfinite(step)):
+            raise InputError(f"A drag must be three finite numbers (m), got {np.asarray(delta).tolist()}")
+        new_p = np.asarray(handle.position, float) + step
+        if target == "Hand":
+            notice = self.session.set_handle(new_p, np.asarray(handle.wxyz, float))
+        else:
+            notice = self.session.set_goal(new_p, np.asarray(handle.wxyz, float))
+        if notice is None or notice.ok:
+            handle.position = new_p
+        return notice
 
     def _default_goal(self) -> tuple[np.ndarray, np.ndarray]:
         demos = self.session.visible_demos()

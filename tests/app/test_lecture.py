@@ -400,3 +400,27 @@ def test_speed_changes_during_playback_and_refuses_unknown_words(tmp_path):
     assert s.set_speed("faster (1.5 times)").ok and s.playback.speed == 1.5
     bad = s.set_speed("warp 9")
     assert bad.level == "warning" and "Unknown speed" in bad.text and s.playback.speed == 1.5
+
+
+def test_free_drag_moves_the_hand_or_the_goal_in_any_direction(app):
+    s, ui = app.session, app.ui
+    _frame(app)
+    before = np.array(ui.hand_handle.position)
+    delta = np.array([0.03, -0.02, 0.04])  # all three axes at once
+    assert ui.drag_by("Hand", delta) is None
+    np.testing.assert_allclose(s.handle_p, before + delta)
+    for _ in range(100):
+        s.advance(0.02)
+    assert np.linalg.norm(s.hand_pose()[0] - (before + delta)) < 0.01  # the robot followed
+    assert "cannot be dragged" in ui.drag_by("Goal", delta).text  # no skill: no goal
+    _train(app)
+    ui.set_drag_target("Goal")
+    goal = s.goal_p.copy()
+    assert ui.drag_by("Goal", delta) is None
+    np.testing.assert_allclose(s.goal_p, goal + delta)
+    assert "cannot be dragged" in ui.drag_by("Hand", delta).text
+    with pytest.raises(ValueError, match="three finite numbers"):
+        ui.drag_by("Goal", [np.nan, 0.0, 0.0])
+    far = ui.drag_by("Goal", [5.0, 0.0, 0.0])  # out of the workspace: refused, the goal stays
+    assert far.level == "warning"
+    np.testing.assert_allclose(s.goal_p, goal + delta)
