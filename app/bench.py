@@ -81,9 +81,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                     return 1
                 latencies.append(s.latency_train_to_motion)
                 fits.append(s.report.get("train_time_s", float("nan")))
-            print(f"Train -> robot moving: median {statistics.median(latencies):.3f} s, "
-                  f"max {max(latencies):.3f} s over {len(latencies)} presses (target <= 1 s); "
-                  f"fit alone median {statistics.median(fits):.3f} s")
+            print(
+                f"Train -> robot moving: median {statistics.median(latencies):.3f} s, "
+                f"max {max(latencies):.3f} s over {len(latencies)} presses (target <= 1 s); "
+                f"fit alone median {statistics.median(fits):.3f} s"
+            )
             # Rates during playback.
             s.stop()
             s.play("first demo")
@@ -96,8 +98,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             frames = app.ui._frames_drawn - f0
             rt = (s.sim.time - sim0) / wall
             tab = "with a headless Chromium tab" if browser is not None else "no browser connected"
-            print(f"Scene updates: {frames / wall:.1f} Hz (target >= 30); simulation {rt:.2f}x real time "
-                  f"(target >= 1) over {wall:.1f} s of playback, {tab}")
+            print(
+                f"Scene updates: {frames / wall:.1f} Hz (target >= 30); simulation {rt:.2f}x real time "
+                f"(target >= 1) over {wall:.1f} s of playback, {tab}"
+            )
             if s.playback is not None and s.playback.goal_error is not None:
                 ep, eq = s.playback.goal_error
                 print(f"Playback: {s.playback.message}; goal error {1000 * ep:.1f} mm, {eq * 57.2958:.2f} deg")

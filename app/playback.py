@@ -28,12 +28,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from sdsrm.manifolds import UnitQuaternion, quat_angle, quat_conjugate, quat_log, quat_multiply, quat_slerp
-from sdsrm.skill import DesiredPose
-
 from app.sim.defaults import RUNTIME
 from app.sim.kinesthetic import min_jerk, min_jerk_rate
 from app.sim.runner import TIME_SLACK_S, SkillStepper
+from sdsrm.manifolds import UnitQuaternion, quat_angle, quat_conjugate, quat_log, quat_multiply, quat_slerp
+from sdsrm.skill import DesiredPose
 
 _ROTATIONS = UnitQuaternion()
 
@@ -176,8 +175,14 @@ class Playback:
         rep = self.skill.start(np.asarray(p, float), np.asarray(q, float))
         # The first skill step is on the control clock; until then the approach's last desired
         # pose is held (none when starting at once: the first step is due now).
-        self._stepper = SkillStepper(rep, self.control_dt, start_time=self._t_desired,
-                                     first_step_at=self._next_control, desired=self.desired, speed=self._speed)
+        self._stepper = SkillStepper(
+            rep,
+            self.control_dt,
+            start_time=self._t_desired,
+            first_step_at=self._next_control,
+            desired=self.desired,
+            speed=self._speed,
+        )
         self.phase = "running"
         self._t_skill0 = self.sim.time
         self.message = "Reproducing the skill"
@@ -361,8 +366,9 @@ class Playback:
             self.log_dt *= 2.0
 
 
-def predict_path(skill: Any, p0: np.ndarray, q0: np.ndarray, *, dt: float = 0.02, max_time: float = 12.0,
-                 tol: float = 1e-3) -> dict[str, np.ndarray]:
+def predict_path(
+    skill: Any, p0: np.ndarray, q0: np.ndarray, *, dt: float = 0.02, max_time: float = 12.0, tol: float = 1e-3
+) -> dict[str, np.ndarray]:
     """Roll the skill out without a robot (open loop) from ``(p0, q0)``, for drawing.
 
     Returns

@@ -13,9 +13,8 @@ import threading
 
 import numpy as np
 
-from sdsrm.manifolds import UnitQuaternion, quat_continuous
-
 from app.storage import Demo
+from sdsrm.manifolds import UnitQuaternion, quat_continuous
 
 _ROTATIONS = UnitQuaternion()
 

@@ -2,8 +2,9 @@
 
 :class:`Session` owns the one simulation, the demonstrations (through a
 :class:`app.storage.DemoStore`), the recorder, the training job, the trained skill and the
-playback, and the saved skills (through a :class:`app.skills.SkillStore`). Viser runs GUI callbacks in a thread pool and the simulation loop runs in its own
-thread, so every method takes :attr:`Session.lock`. User mistakes never raise: each action
+playback, and the saved skills (through a :class:`app.skills.SkillStore`). Viser runs GUI
+callbacks in a thread pool and the simulation loop runs in its own thread, so every method
+takes :attr:`Session.lock`. User mistakes never raise: each action
 returns a :class:`Notice` (also appended to :attr:`Session.notices`) that the GUI shows.
 
 Skills
@@ -36,14 +37,13 @@ import numpy as np
 from app import config
 from app.config import InputError, check_point, check_quaternion
 from app.playback import Playback
-from sdsrm.manifolds import quat_slerp
 from app.recorder import Recorder, RecordingTooShort
 from app.skills import SkillRecord, SkillStore
 from app.storage import Demo, DemoFormatError, DemoStore, bundle_to_bytes, parse_demo_bytes, unique_name
 from app.text import name_problem, printable
 from app.training import SkillFactory, TrainingJob, prepare_demos
 from sdsrm.fileio import ModelFileError
-from sdsrm.manifolds import UnitQuaternion
+from sdsrm.manifolds import UnitQuaternion, quat_slerp
 
 _ROTATIONS = UnitQuaternion()
 
@@ -116,9 +116,11 @@ def demo_end_spread(demos: list[Demo]) -> str | None:
     gap_q = max(float(_ROTATIONS.dist(a, b)) for a in ends_q for b in ends_q)
     if gap_p <= END_SPREAD_WARNING[0] and gap_q <= END_SPREAD_WARNING[1]:
         return None
-    return (f"The {len(demos)} demos end {100 * gap_p:.0f} cm and {np.degrees(gap_q):.0f} deg apart: a skill "
-            "has one goal, so the far ones will be bent towards it. Hide the demos of another motion "
-            "(New skill puts them all aside)")
+    return (
+        f"The {len(demos)} demos end {100 * gap_p:.0f} cm and {np.degrees(gap_q):.0f} deg apart: a skill "
+        "has one goal, so the far ones will be bent towards it. Hide the demos of another motion "
+        "(New skill puts them all aside)"
+    )
 
 
 #: The goal preset that means "the goal of the demonstrations".
@@ -201,8 +203,11 @@ class Session:
         self.goal_q: np.ndarray | None = None
         self.learned_goal: tuple[np.ndarray, np.ndarray] | None = None
         self.train_params: dict[str, Any] = dict(
-            n_components=int(config.GAUSSIANS.default), gain=None, k_p_goal=config.GOAL_STIFFNESS.default,
-            k_o_goal=config.GOAL_ROTATIONAL_STIFFNESS.default)
+            n_components=int(config.GAUSSIANS.default),
+            gain=None,
+            k_p_goal=config.GOAL_STIFFNESS.default,
+            k_o_goal=config.GOAL_ROTATIONAL_STIFFNESS.default,
+        )
         #: uids of recordings kept in memory because their file could not be written
         self.unsaved: set[str] = set()
         self._unsaved_count = 0
@@ -210,9 +215,13 @@ class Session:
         self.start_choice = "first demo"
         self.push_force_shown: np.ndarray | None = None
         self._push_shown_until = -1.0
-        self.goal_presets = {name: (check_point(p, f"The goal preset {name!r}"),
-                                    check_quaternion(q, f"The orientation of the goal preset {name!r}"))
-                             for name, (p, q) in (goal_presets or {}).items()}
+        self.goal_presets = {
+            name: (
+                check_point(p, f"The goal preset {name!r}"),
+                check_quaternion(q, f"The orientation of the goal preset {name!r}"),
+            )
+            for name, (p, q) in (goal_presets or {}).items()
+        }
         #: the playback speed's label (a key of :data:`app.config.PLAYBACK_SPEEDS`)
         self.speed_choice = config.DEFAULT_PLAYBACK_SPEED
         #: pushes and goal changes of the current (or last) playback, oldest first
@@ -304,8 +313,9 @@ class Session:
     def _keep_unsaved(self, demo: Demo) -> Demo:
         """Keep a demo whose file could not be written in memory (see :meth:`save_unsaved`)."""
         self._unsaved_count += 1
-        kept = demo.copy(name=unique_name(demo.name, [d.name for d in self.demos]),
-                         uid=f"unsaved-{self._unsaved_count}")
+        kept = demo.copy(
+            name=unique_name(demo.name, [d.name for d in self.demos]), uid=f"unsaved-{self._unsaved_count}"
+        )
         self.demos.append(kept)
         self.unsaved.add(kept.uid)
         self._changed()
@@ -329,8 +339,11 @@ class Session:
                 saved.append(stored.name)
             self._changed()
             if failed:
-                return self.notify("error", f"Saved {len(saved)} of {len(pending)} demo(s); still not saved "
-                                            f"({failed}): they stay in memory, try again")
+                return self.notify(
+                    "error",
+                    f"Saved {len(saved)} of {len(pending)} demo(s); still not saved "
+                    f"({failed}): they stay in memory, try again",
+                )
             return self.notify("success", f"Saved {', '.join(repr(n) for n in saved)} to {self.store.folder}")
 
     def rename_demo(self, uid: str, name: str) -> Notice:
@@ -388,8 +401,9 @@ class Session:
             self.demos.remove(d)
             self.deleted.append((d, where))
             self._changed()
-            return self.notify("info", f"Deleted {d.name!r} (its file was moved to {where.parent}; Undo delete "
-                                       "brings it back)")
+            return self.notify(
+                "info", f"Deleted {d.name!r} (its file was moved to {where.parent}; Undo delete brings it back)"
+            )
 
     def undo_delete(self) -> Notice:
         """Bring back the demo deleted last (its file returns from ``trash/``)."""
@@ -432,8 +446,10 @@ class Session:
             self._changed()
             if failed:
                 return self.notify("error", f"Could not put aside {', '.join(failed)}")
-            return self.notify("info", f"Put {len(aside)} demo(s) aside (hidden, not deleted): record the demos "
-                                       "of the new skill, then Train")
+            return self.notify(
+                "info",
+                f"Put {len(aside)} demo(s) aside (hidden, not deleted): record the demos of the new skill, then Train",
+            )
 
     def import_bytes(self, filename: str, data: bytes) -> Notice:
         """Import demos from an uploaded file (JSON demo, JSON bundle or .npz)."""
@@ -447,8 +463,9 @@ class Session:
                 names.append(self.add_demo(d).name)
             except (OSError, DemoFormatError) as exc:
                 added = f"; imported {len(names)} before it: {', '.join(names)}" if names else ""
-                return self.notify("error", f"Import from {filename} stopped at {d.name!r}, which could not be "
-                                            f"saved ({exc}){added}")
+                return self.notify(
+                    "error", f"Import from {filename} stopped at {d.name!r}, which could not be saved ({exc}){added}"
+                )
         return self.notify("success", f"Imported {len(names)} demo(s) from {filename}: {', '.join(names)}")
 
     def export_bytes(self) -> bytes:
@@ -521,8 +538,11 @@ class Session:
                 stored = self.add_demo(demo)
             except OSError as exc:
                 kept = self._keep_unsaved(demo)
-                return self.notify("error", f"Could not save the recording ({exc}). It is kept in memory as "
-                                            f"{kept.name!r}: press Save again once the folder is writable")
+                return self.notify(
+                    "error",
+                    f"Could not save the recording ({exc}). It is kept in memory as "
+                    f"{kept.name!r}: press Save again once the folder is writable",
+                )
             return self.notify(
                 "success",
                 f"Saved {stored.name!r}: {stored.n_samples} samples, {stored.duration:.1f} s "
@@ -544,7 +564,9 @@ class Session:
         with self.lock:
             unknown = set(params) - set(self.train_params)
             if unknown:
-                raise KeyError(f"unknown training parameter(s) {sorted(unknown)}; available: {sorted(self.train_params)}")
+                raise KeyError(
+                    f"unknown training parameter(s) {sorted(unknown)}; available: {sorted(self.train_params)}"
+                )
             checked = dict(params)
             if "n_components" in params:
                 checked["n_components"] = config.GAUSSIANS.check(params["n_components"], "Gaussians")
@@ -555,7 +577,9 @@ class Session:
             if "k_p_goal" in params:
                 checked["k_p_goal"] = config.GOAL_STIFFNESS.check(params["k_p_goal"], "Goal stiffness")
             if "k_o_goal" in params:
-                checked["k_o_goal"] = config.GOAL_ROTATIONAL_STIFFNESS.check(params["k_o_goal"], "Goal rotational stiffness")
+                checked["k_o_goal"] = config.GOAL_ROTATIONAL_STIFFNESS.check(
+                    params["k_o_goal"], "Goal rotational stiffness"
+                )
             self.train_params.update(checked)
 
     def train(self) -> Notice:
@@ -578,7 +602,9 @@ class Session:
             if self.mode == "playing":
                 self._stop_playback("Playback stopped for training")
             self.mode = "training"
-            self.job = TrainingJob(demos, **self.train_params, skill_factory=self.skill_factory, on_done=self._on_trained)
+            self.job = TrainingJob(
+                demos, **self.train_params, skill_factory=self.skill_factory, on_done=self._on_trained
+            )
             self.job.start()
             k = self.train_params["n_components"]
             return self.notify("info", f"Training on {len(demos)} demo(s) with {k} Gaussians...")
@@ -594,8 +620,10 @@ class Session:
             names = [r.name for r in self.skill_records] + sorted(self._pending_skill_names)
             record = SkillRecord(
                 name=unique_name(f"skill {len(self.skill_records) + 1}", names),
-                train_params=dict(job.params), report=dict(job.report),
-                demos=[d.copy(uid="" if d.uid in self.unsaved else d.uid) for d in job.demos])
+                train_params=dict(job.params),
+                report=dict(job.report),
+                demos=[d.copy(uid="" if d.uid in self.unsaved else d.uid) for d in job.demos],
+            )
             self._use_skill(job.skill, record, job.prepared)
             to_save = self._skill_for_file()
             self.notify("success", job.message)
@@ -604,8 +632,9 @@ class Session:
         # The playback runs while the files are written.
         self._save_skill_files(to_save, record, replaces=record)
 
-    def _use_skill(self, skill: Any, record: SkillRecord,
-                   prepared: tuple[list[np.ndarray], list[np.ndarray], float] | None) -> None:
+    def _use_skill(
+        self, skill: Any, record: SkillRecord, prepared: tuple[list[np.ndarray], list[np.ndarray], float] | None
+    ) -> None:
         """Make ``skill`` the one in memory (call with the lock held)."""
         self.skill = skill
         self.report = dict(record.report)
@@ -695,9 +724,12 @@ class Session:
         try:
             stored = self.skill_store.add(model, record)
         except Exception as exc:  # noqa: BLE001 - a disk or learner error must not lose the skill in memory
-            return self.notify("error", f"Could not save the skill {record.name!r} ({type(exc).__name__}: {exc}). "
-                                        "The skill in memory is kept until the app stops: press Save as to try "
-                                        "again")
+            return self.notify(
+                "error",
+                f"Could not save the skill {record.name!r} ({type(exc).__name__}: {exc}). "
+                "The skill in memory is kept until the app stops: press Save as to try "
+                "again",
+            )
         finally:
             with self.lock:
                 self._pending_skill_names.discard(record.name)
@@ -711,8 +743,11 @@ class Session:
             try:
                 self.skill_store.set_active(stored.uid)
             except OSError as exc:
-                return self.notify("warning", f"Saved the skill {stored.name!r} ({where}), but could not mark it "
-                                              f"as the one to load on start ({exc})")
+                return self.notify(
+                    "warning",
+                    f"Saved the skill {stored.name!r} ({where}), but could not mark it "
+                    f"as the one to load on start ({exc})",
+                )
             return self.notify("success", f"Saved the skill {stored.name!r} ({where}); it is loaded on start")
 
     def save_skill(self, name: str | None = None) -> Notice:
@@ -742,8 +777,9 @@ class Session:
         try:
             model = self.skill_store.read_model(record.uid)
         except (ModelFileError, OSError) as exc:
-            return self.notify("error", f"Could not load the skill {record.name!r}: {exc}. The file was left "
-                                        "untouched.")
+            return self.notify(
+                "error", f"Could not load the skill {record.name!r}: {exc}. The file was left untouched."
+            )
         prepared = self._prepared(record)
         with self.lock:
             if self.mode == "training":
@@ -755,8 +791,10 @@ class Session:
             try:
                 self.skill_store.set_active(record.uid)
             except OSError as exc:
-                return self.notify("warning", f"Loaded the skill {record.name!r}, but could not mark it as the one "
-                                              f"to load on start ({exc})")
+                return self.notify(
+                    "warning",
+                    f"Loaded the skill {record.name!r}, but could not mark it as the one to load on start ({exc})",
+                )
             return self.notify("success", f"Loaded the skill {record.name!r}: press Play")
 
     def rename_skill(self, uid: str, name: str) -> Notice:
@@ -894,7 +932,9 @@ class Session:
     def set_speed(self, choice: str) -> Notice:
         """Play at one of the speeds of :data:`app.config.PLAYBACK_SPEEDS` (also during playback)."""
         if choice not in config.PLAYBACK_SPEEDS:
-            return self.notify("warning", f"Unknown speed {choice!r}; choose one of {', '.join(config.PLAYBACK_SPEEDS)}")
+            return self.notify(
+                "warning", f"Unknown speed {choice!r}; choose one of {', '.join(config.PLAYBACK_SPEEDS)}"
+            )
         with self.lock:
             self.speed_choice = choice
             if self.playback is not None:
@@ -1062,8 +1102,13 @@ class Session:
         itself, so it does not matter how long the training thread still takes to finish.
         """
         pb, pressed = self.playback, self.train_pressed_wall
-        if (self.latency_train_to_motion is None and pressed is not None and pb is not None
-                and pb.moved_wall is not None and pb.moved_wall >= pressed):
+        if (
+            self.latency_train_to_motion is None
+            and pressed is not None
+            and pb is not None
+            and pb.moved_wall is not None
+            and pb.moved_wall >= pressed
+        ):
             self.latency_train_to_motion = pb.moved_wall - pressed
 
     def frame(self) -> Frame:
@@ -1093,7 +1138,8 @@ class Session:
         Keys: ``mode``, ``demos`` and ``visible_demos`` (counts), ``skill_trained``, ``skill``
         (the name of the skill in memory, or None), ``skill_saved``, ``skills`` (saved skills, count),
         ``sim_time`` (s), ``hand_position`` (m, base frame), ``goal_position`` (m) and
-        ``goal_orientation`` (``w, x, y, z``), None before a skill, ``paused``, ``speed`` (skill seconds per second), ``frame_rate`` (Hz), ``realtime_factor``, ``notice`` (the last
+        ``goal_orientation`` (``w, x, y, z``), None before a skill, ``paused``, ``speed`` (skill
+        seconds per second), ``frame_rate`` (Hz), ``realtime_factor``, ``notice`` (the last
         message: ``id``, ``level``, ``text``, or None).
         """
         with self.lock:

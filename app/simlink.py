@@ -10,7 +10,6 @@ from typing import Any
 
 import numpy as np
 
-
 #: Arm configuration (rad) the app starts in and pulls the redundancy towards: the hand above the
 #: table holding the bottle in the stacking orientation. The Panda reaches the paper's stacking
 #: pose only on this branch (wrist turned); from the default home pose, the null-space posture
@@ -64,7 +63,10 @@ class SimLink:
         from app.sim import DEFAULT_K_O, DEFAULT_K_P
 
         self.sim.set_target(
-            p, q, v, w,
+            p,
+            q,
+            v,
+            w,
             DEFAULT_K_P if K_p is None else K_p,
             DEFAULT_K_O if K_o is None else K_o,
         )

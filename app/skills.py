@@ -59,9 +59,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from sdsrm.fileio import Migration, atomic_write_bytes, migrated, set_version
-
 from app.storage import Demo, DemoFormatError, checked_name, demo_from_dict, demo_to_dict
+from sdsrm.fileio import Migration, atomic_write_bytes, migrated, set_version
 
 FORMAT_SKILL = "sdsrm-skill"
 FORMAT_ACTIVE = "sdsrm-active-skill"
@@ -129,8 +128,14 @@ class SkillRecord:
 
     def copy(self, **changes: Any) -> "SkillRecord":
         """Return a copy with some fields changed."""
-        fields = dict(name=self.name, train_params=dict(self.train_params), report=dict(self.report),
-                      demos=list(self.demos), created=self.created, uid=self.uid)
+        fields = dict(
+            name=self.name,
+            train_params=dict(self.train_params),
+            report=dict(self.report),
+            demos=list(self.demos),
+            created=self.created,
+            uid=self.uid,
+        )
         fields.update(changes)
         return SkillRecord(**fields)
 
@@ -190,15 +195,18 @@ def parse_description(data: bytes, *, filename: str = "skill", repairs: list[str
         Naming ``filename`` and what is wrong.
     """
     if len(data) > MAX_DESCRIPTION_BYTES:
-        raise SkillFormatError(f"{filename}: {len(data) / 1e6:.1f} MB is too large; a skill description has at "
-                               f"most {MAX_DESCRIPTION_BYTES / 1e6:.0f} MB")
+        raise SkillFormatError(
+            f"{filename}: {len(data) / 1e6:.1f} MB is too large; a skill description has at "
+            f"most {MAX_DESCRIPTION_BYTES / 1e6:.0f} MB"
+        )
     try:
         payload = json.loads(data.decode("utf-8"))
     except UnicodeDecodeError:
         raise SkillFormatError(f"{filename}: not a skill description (binary content, expected JSON)") from None
     except json.JSONDecodeError as exc:
-        raise SkillFormatError(f"{filename}: not a skill description (invalid JSON: {exc.msg} at line "
-                               f"{exc.lineno})") from None
+        raise SkillFormatError(
+            f"{filename}: not a skill description (invalid JSON: {exc.msg} at line {exc.lineno})"
+        ) from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT_SKILL:
         raise SkillFormatError(f"{filename}: not a skill description (expected format {FORMAT_SKILL!r})")
     payload = migrated(payload, DESCRIPTION_MIGRATIONS, VERSION, source=filename, error=SkillFormatError)
@@ -227,8 +235,9 @@ def parse_description(data: bytes, *, filename: str = "skill", repairs: list[str
             raise SkillFormatError(f"{where}: uid must be text, got {type(uid).__name__}")
         demo.uid = uid
         demos.append(demo)
-    return SkillRecord(name=name, train_params=sections["train_params"], report=sections["report"], demos=demos,
-                       created=float(created))
+    return SkillRecord(
+        name=name, train_params=sections["train_params"], report=sections["report"], demos=demos, created=float(created)
+    )
 
 
 class SkillStore:
@@ -299,8 +308,10 @@ class SkillStore:
                 records.append(record)
             for path in sorted(self.folder.glob("skill-*.npz")):
                 if _UID_RE.match(path.stem) and path.stem not in described:
-                    problems.append(f"Skipped {path}: a model file without its description {path.stem}.json. "
-                                    "The file was left untouched.")
+                    problems.append(
+                        f"Skipped {path}: a model file without its description {path.stem}.json. "
+                        "The file was left untouched."
+                    )
         return records, problems
 
     def read_model(self, uid: str) -> Any:
@@ -332,8 +343,10 @@ class SkillStore:
                 if uid is not None and not (isinstance(uid, str) and _UID_RE.match(uid)):
                     raise ValueError(f"uid {uid!r} is not a skill uid")
             except (OSError, ValueError) as exc:  # JSON and Unicode errors are ValueErrors
-                return None, [f"Ignored {path}: {exc}; no skill was loaded (the file is rewritten when a skill is "
-                              "loaded or saved)"]
+                return None, [
+                    f"Ignored {path}: {exc}; no skill was loaded (the file is rewritten when a skill is "
+                    "loaded or saved)"
+                ]
             return uid, []
 
     # -- writing -------------------------------------------------------------------------------

@@ -45,8 +45,9 @@ class StatusFile:
         Seconds between writes.
     """
 
-    def __init__(self, path: str | os.PathLike[str], snapshot: Callable[[], dict[str, Any]], *,
-                 period: float = 0.25) -> None:
+    def __init__(
+        self, path: str | os.PathLike[str], snapshot: Callable[[], dict[str, Any]], *, period: float = 0.25
+    ) -> None:
         self.path = Path(path)
         self.snapshot = snapshot
         self.period = period

@@ -47,10 +47,9 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from sdsrm.fileio import Migration, ModelFileError, atomic_write_bytes, migrated, read_npz, set_version
-
 from app.config import UNIT_QUATERNION_TOLERANCE
 from app.text import name_problem, repair_name
+from sdsrm.fileio import Migration, ModelFileError, atomic_write_bytes, migrated, read_npz, set_version
 
 FORMAT_DEMO = "sdsrm-demo"
 FORMAT_BUNDLE = "sdsrm-demos"
@@ -125,8 +124,9 @@ class Demo:
 
     def copy(self, **changes: Any) -> "Demo":
         """Return a copy with some fields changed."""
-        fields = dict(name=self.name, t=self.t.copy(), p=self.p.copy(), q=self.q.copy(),
-                      hidden=self.hidden, uid=self.uid)
+        fields = dict(
+            name=self.name, t=self.t.copy(), p=self.p.copy(), q=self.q.copy(), hidden=self.hidden, uid=self.uid
+        )
         fields.update(changes)
         return Demo(**fields)
 
@@ -233,8 +233,14 @@ def demo_from_dict(d: Any, *, where: str = "demo", repairs: list[str] | None = N
     return Demo(name=name, t=t, p=p, q=q, hidden=hidden)
 
 
-def checked_name(raw: Any, where: str, repairs: list[str] | None, *, error: type[ValueError] = DemoFormatError,
-                 fallback: str = "demo") -> str:
+def checked_name(
+    raw: Any,
+    where: str,
+    repairs: list[str] | None,
+    *,
+    error: type[ValueError] = DemoFormatError,
+    fallback: str = "demo",
+) -> str:
     """A name read from a file: valid as it is, else repaired and reported, or refused.
 
     Parameters
@@ -292,12 +298,12 @@ def parse_demo_bytes(data: bytes, *, filename: str = "upload", repairs: list[str
         If the content is not a demo file or is too large; the message names ``filename``.
     """
     if len(data) > MAX_FILE_BYTES:
-        raise DemoFormatError(f"{filename}: {len(data) / 1e6:.1f} MB is too large; a demo file has at most "
-                              f"{MAX_FILE_BYTES / 1e6:.0f} MB")
+        raise DemoFormatError(
+            f"{filename}: {len(data) / 1e6:.1f} MB is too large; a demo file has at most {MAX_FILE_BYTES / 1e6:.0f} MB"
+        )
     if filename.lower().endswith(".npz") or data[:2] == b"PK":
         try:
-            z = read_npz(data, name=filename, max_total_bytes=MAX_NPZ_ARRAY_BYTES,
-                         max_array_bytes=MAX_NPZ_ARRAY_BYTES)
+            z = read_npz(data, name=filename, max_total_bytes=MAX_NPZ_ARRAY_BYTES, max_array_bytes=MAX_NPZ_ARRAY_BYTES)
         except ModelFileError as exc:
             raise DemoFormatError(f"not a readable .npz demo file: {exc}") from None
         missing = [k for k in ("t", "p", "q") if k not in z]
@@ -319,14 +325,13 @@ def parse_demo_bytes(data: bytes, *, filename: str = "upload", repairs: list[str
         if not isinstance(items, list) or not items:
             raise DemoFormatError(f"{filename}: bundle has no demos")
         if len(items) > MAX_DEMOS_PER_BUNDLE:
-            raise DemoFormatError(f"{filename}: bundle has {len(items)} demos; at most {MAX_DEMOS_PER_BUNDLE} "
-                                  "are accepted")
+            raise DemoFormatError(
+                f"{filename}: bundle has {len(items)} demos; at most {MAX_DEMOS_PER_BUNDLE} are accepted"
+            )
         return [demo_from_dict(item, where=f"{filename}, demo {i}", repairs=repairs) for i, item in enumerate(items)]
     if isinstance(payload, dict) and ("format" in payload or "t" in payload):
         return [demo_from_dict(payload, where=filename, repairs=repairs)]
-    raise DemoFormatError(
-        f"{filename}: not a demo file (expected format {FORMAT_DEMO!r} or {FORMAT_BUNDLE!r})"
-    )
+    raise DemoFormatError(f"{filename}: not a demo file (expected format {FORMAT_DEMO!r} or {FORMAT_BUNDLE!r})")
 
 
 def _demo_file_bytes(demo: Demo) -> bytes:

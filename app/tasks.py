@@ -89,11 +89,27 @@ class Task:
 
 
 TASKS: dict[str, Task] = {
-    "stack": Task("stack", "bottle stacking", "stack", "default_demos.json", "data",
-                  (1.0, -1.05, 0.62), (0.38, -0.3, 0.2), tuple(TASK_READY_Q),
-                  (("moved rack (paper)", "moved"), ("rotated rack (paper)", "rotated"))),
-    "drill": Task("drill", "drilling", "drill", "drill_demos.json", "data-drill",
-                  (1.25, -0.95, 0.75), (0.45, -0.15, 0.25), tuple(DRILL_START_JOINTS)),
+    "stack": Task(
+        "stack",
+        "bottle stacking",
+        "stack",
+        "default_demos.json",
+        "data",
+        (1.0, -1.05, 0.62),
+        (0.38, -0.3, 0.2),
+        tuple(TASK_READY_Q),
+        (("moved rack (paper)", "moved"), ("rotated rack (paper)", "rotated")),
+    ),
+    "drill": Task(
+        "drill",
+        "drilling",
+        "drill",
+        "drill_demos.json",
+        "data-drill",
+        (1.25, -0.95, 0.75),
+        (0.45, -0.15, 0.25),
+        tuple(DRILL_START_JOINTS),
+    ),
 }
 
 

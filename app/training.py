@@ -15,10 +15,9 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from app.storage import Demo
 from sdsrm.manifolds import Euclidean, UnitQuaternion, quat_continuous
 from sdsrm.preprocess import interpolate
-
-from app.storage import Demo
 
 SkillFactory = Callable[..., Any]
 
@@ -129,8 +128,9 @@ class TrainingJob:
         on_done: Callable[["TrainingJob"], None] | None = None,
     ) -> None:
         self.demos = list(demos)
-        self.params = dict(n_components=int(n_components), k_p_goal=float(k_p_goal),
-                           k_o_goal=float(k_o_goal), gain=gain, seed=seed)
+        self.params = dict(
+            n_components=int(n_components), k_p_goal=float(k_p_goal), k_o_goal=float(k_o_goal), gain=gain, seed=seed
+        )
         self._factory = skill_factory or default_skill_factory
         self._on_done = on_done
         self.status = "queued"

@@ -25,5 +25,7 @@ c = rng.normal(size=(50, 3))
 c *= rng.uniform(0.1, np.radians(150) / 2, size=(50, 1)) / np.linalg.norm(c, axis=1, keepdims=True)
 far = model.rollout(m.exp_coords(g, c), n_steps=1500)
 angle = 2 * m.dist(g[None], far[:, -1])
-print(f"50 random starts: largest final angle to the goal {np.degrees(angle.max()):.2e} deg, "
-      f"unit-norm deviation {np.abs(np.linalg.norm(far, axis=-1) - 1).max():.1e}")
+print(
+    f"50 random starts: largest final angle to the goal {np.degrees(angle.max()):.2e} deg, "
+    f"unit-norm deviation {np.abs(np.linalg.norm(far, axis=-1) - 1).max():.1e}"
+)

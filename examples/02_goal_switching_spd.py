@@ -13,7 +13,12 @@ from sdsrm.manifolds import SPD
 m = SPD(2)
 goal = np.diag([3.0, 1.0])
 s = np.linspace(0, 1, 120)[:, None]
-demos = [m.exp_coords(goal, (1 - s) ** 2 * np.array([1.0, -0.5, 0.4]) * k + 0.2 * np.sin(np.pi * s) * np.array([0.0, 1.0, 0.0])) for k in (0.8, 1.0, 1.2)]
+demos = [
+    m.exp_coords(
+        goal, (1 - s) ** 2 * np.array([1.0, -0.5, 0.4]) * k + 0.2 * np.sin(np.pi * s) * np.array([0.0, 1.0, 0.0])
+    )
+    for k in (0.8, 1.0, 1.2)
+]
 model = SDSRM(m, n_components=8).fit(demos, dt=0.02)
 
 model.goal = np.array([[2.0, 0.5], [0.5, 1.5]])

@@ -10,7 +10,7 @@ on Riemannian manifolds", Robotics and Autonomous Systems 169 (2023).
 """
 
 from .fileio import ModelFileError
-from .model import NotFittedError, Reproduction, SDSRM
+from .model import SDSRM, NotFittedError, Reproduction
 from .preprocess import DemoError
 
 __all__ = ["SDSRM", "Reproduction", "NotFittedError", "DemoError", "ModelFileError"]

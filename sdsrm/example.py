@@ -43,7 +43,10 @@ def main(argv: list[str] | None = None) -> int:
     starts = np.stack([d[0] for d in demos])
     paths = model.rollout(starts, len(demos[0]))
     g = model.goal
-    rmse = [float(np.sqrt(np.mean(np.sum((m.log_coords(g, p) - m.log_coords(g, d)) ** 2, -1)))) for d, p in zip(demos, paths)]
+    rmse = [
+        float(np.sqrt(np.mean(np.sum((m.log_coords(g, p) - m.log_coords(g, d)) ** 2, -1))))
+        for d, p in zip(demos, paths)
+    ]
     rng = np.random.default_rng(1)
     c = rng.normal(size=(100, 3))
     c *= rng.uniform(0.1, 0.9 * np.pi, size=(100, 1)) / np.linalg.norm(c, axis=1, keepdims=True)
@@ -51,8 +54,11 @@ def main(argv: list[str] | None = None) -> int:
     final = m.dist(g[None], far[:, -1])
     print(f"fitted a unit-quaternion skill: 4 demos x {len(demos[0])} samples, K = {args.components}, {fit_ms:.1f} ms")
     print("reproduction RMSE (goal tangent space, rad): " + ", ".join(f"{e:.4f}" for e in rmse))
-    print(f"100 random starts up to {np.degrees(2 * 0.9 * np.pi):.0f} deg away: max final angle to goal {np.degrees(2 * final.max()):.2e} deg, "
-          f"max unit-norm deviation {np.abs(np.linalg.norm(far, axis=-1) - 1).max():.1e}")
+    print(
+        f"100 random starts up to {np.degrees(2 * 0.9 * np.pi):.0f} deg away: max final angle to goal "
+        f"{np.degrees(2 * final.max()):.2e} deg, "
+        f"max unit-norm deviation {np.abs(np.linalg.norm(far, axis=-1) - 1).max():.1e}"
+    )
     return 0
 
 

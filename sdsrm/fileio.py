@@ -239,11 +239,21 @@ def read_npz(
                 return _read_members(name, archive, max_array_bytes, max_total_bytes)
         except ModelFileError:
             raise
-        except (zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, EOFError, ValueError, KeyError, NotImplementedError) as exc:
+        except (
+            zipfile.BadZipFile,
+            zipfile.LargeZipFile,
+            zlib.error,
+            EOFError,
+            ValueError,
+            KeyError,
+            NotImplementedError,
+        ) as exc:
             raise ModelFileError(f"{name}: truncated or corrupt .npz archive ({type(exc).__name__}: {exc})") from None
 
 
-def _read_members(name: str, archive: zipfile.ZipFile, max_array_bytes: int, max_total_bytes: int) -> dict[str, np.ndarray]:
+def _read_members(
+    name: str, archive: zipfile.ZipFile, max_array_bytes: int, max_total_bytes: int
+) -> dict[str, np.ndarray]:
     members = archive.infolist()
     if len(members) > MAX_MEMBERS:
         raise ModelFileError(f"{name}: {len(members)} members; a saved model has at most {MAX_MEMBERS}")
@@ -286,5 +296,7 @@ def _npy_header(name: str, member: str, fh: IO[bytes]) -> tuple[tuple[int, ...],
     except ValueError as exc:
         raise ModelFileError(f"{name}: member {member!r} has a bad .npy header ({exc})") from None
     if dtype.kind not in _PLAIN_KINDS or dtype.fields is not None or dtype.subdtype is not None:
-        raise ModelFileError(f"{name}: member {member!r} has dtype {dtype}; a saved model holds only plain numbers and text")
+        raise ModelFileError(
+            f"{name}: member {member!r} has dtype {dtype}; a saved model holds only plain numbers and text"
+        )
     return tuple(int(s) for s in shape), dtype

@@ -134,7 +134,11 @@ class GaussianMixture:
         pinned_idx = np.array(sorted(pinned or {}), dtype=int)
         if np.any((pinned_idx < 0) | (pinned_idx >= k)):
             raise ValueError(f"pinned component indices must be in [0, {k}), got {pinned_idx.tolist()}")
-        pinned_means = np.array([np.asarray(pinned[i], dtype=float) for i in pinned_idx]).reshape(-1, d) if pinned else np.zeros((0, d))
+        pinned_means = (
+            np.array([np.asarray(pinned[i], dtype=float) for i in pinned_idx]).reshape(-1, d)
+            if pinned
+            else np.zeros((0, d))
+        )
         free = np.setdiff1d(np.arange(k), pinned_idx)
         if self.reg.ndim == 2 and self.reg.shape != (d, d):
             raise ValueError(f"reg matrix has shape {self.reg.shape}; the data need ({d}, {d})")
@@ -186,7 +190,11 @@ class GaussianMixture:
         x = np.asarray(x, dtype=float)
         d = x.shape[1]
         pinned_idx = np.array(sorted(pinned or {}), dtype=int)
-        pinned_means = np.array([np.asarray(pinned[i], dtype=float) for i in pinned_idx]).reshape(-1, d) if pinned else np.zeros((0, d))
+        pinned_means = (
+            np.array([np.asarray(pinned[i], dtype=float) for i in pinned_idx]).reshape(-1, d)
+            if pinned
+            else np.zeros((0, d))
+        )
         return self._init_means(x, pinned_idx, pinned_means, np.setdiff1d(np.arange(self.n_components), pinned_idx))
 
     def _init_means(self, x: Array, pinned_idx: Array, pinned_means: Array, free: Array) -> Array:
@@ -214,7 +222,7 @@ class GaussianMixture:
             counts = np.bincount(labels, minlength=self.n_components)
             sums = np.zeros_like(centers)
             np.add.at(sums, labels, x)
-            moved = (counts > 0)
+            moved = counts > 0
             moved[pinned_idx] = False
             centers[moved] = sums[moved] / counts[moved, None]
         return centers

@@ -160,8 +160,19 @@ class GMR:
         res = np.empty_like(a)
         jac = np.empty((a.shape[0], a.shape[1], a.shape[1]))
         kernels.newton(
-            self.packed, self.log_weights.shape[0], a.shape[1], self._kernel_nu, np.ascontiguousarray(target, dtype=float), a,
-            np.ascontiguousarray(prior, dtype=float), int(max_iter), float(mu), tol, step_tol, res, jac,
+            self.packed,
+            self.log_weights.shape[0],
+            a.shape[1],
+            self._kernel_nu,
+            np.ascontiguousarray(target, dtype=float),
+            a,
+            np.ascontiguousarray(prior, dtype=float),
+            int(max_iter),
+            float(mu),
+            tol,
+            step_tol,
+            res,
+            jac,
         )
         return a, res, jac
 

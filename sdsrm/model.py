@@ -334,7 +334,9 @@ class SDSRM:
             )
         durations = [(len(c) - 1) * dt for c in coords]
         # The fastest the teacher moved (chart units/s): a reference for speed limits (PoseSkill).
-        self.max_demo_speed_: float | None = max(float(np.max(np.linalg.norm(np.diff(c, axis=0), axis=1))) for c in coords) / dt
+        self.max_demo_speed_: float | None = (
+            max(float(np.max(np.linalg.norm(np.diff(c, axis=0), axis=1))) for c in coords) / dt
+        )
         k = self.gain if self.gain is not None else float(np.log(1.0 / BASE_DECAY_AT_END) / np.mean(durations))
         self.gain_ = float(k)
         self.dt_ = float(dt)
@@ -448,7 +450,9 @@ class SDSRM:
 
     def _mixture_is_finite(self) -> bool:
         return bool(
-            np.isfinite(self.weights_).all() and np.isfinite(self.means_).all() and np.isfinite(self.covariances_).all()
+            np.isfinite(self.weights_).all()
+            and np.isfinite(self.means_).all()
+            and np.isfinite(self.covariances_).all()
             and np.isfinite(self._forward_offset).all()
         )
 
@@ -544,12 +548,15 @@ class SDSRM:
             bad = bad.reshape(-1)
             j = int(np.argmax(bad))
             x_j = x.reshape(-1, *m.point_shape)[j]
-            angle = max(float(f.dist(r, p)) for (f, r), (_, p) in zip(m.parts(ref), m.parts(x_j)) if f.near_cut_locus(r, p, ANTIPODE_MARGIN))
+            angle = max(
+                float(f.dist(r, p))
+                for (f, r), (_, p) in zip(m.parts(ref), m.parts(x_j))
+                if f.near_cut_locus(r, p, ANTIPODE_MARGIN)
+            )
             where = f"{what} {index}, sample {j}" if index is not None else f"{what} {j}"
             centre = "goal" if self.tangent_space == "goal" else "base point of the fixed tangent space"
             raise ValueError(
-                f"{where} is antipodal to the {centre} (angle {angle:.6f} rad); the logarithmic "
-                "map is undefined there"
+                f"{where} is antipodal to the {centre} (angle {angle:.6f} rad); the logarithmic map is undefined there"
             )
         return c
 
@@ -864,7 +871,9 @@ class SDSRM:
 
     @classmethod
     def _from_arrays(cls, data: dict[str, Array], prefix: str) -> SDSRM:
-        config = _config_entry(data, prefix + "config", "sdsrm-model", "an sdsrm model", FORMAT_VERSION, MODEL_MIGRATIONS)
+        config = _config_entry(
+            data, prefix + "config", "sdsrm-model", "an sdsrm model", FORMAT_VERSION, MODEL_MIGRATIONS
+        )
         spec = config.get("manifold")
         try:
             manifold = Manifold.from_spec(spec)
@@ -924,6 +933,7 @@ class SDSRM:
         if not finite:
             raise ValueError("the mixture or the goal does not give a finite map")
         return model
+
     def __repr__(self) -> str:
         return (
             f"SDSRM({self.manifold!r}, n_components={self.n_components}, tangent_space="
@@ -1037,7 +1047,9 @@ class Reproduction:
         self.mode: Mode = mode
         self.max_speed = None if max_speed is None else float(max_speed)
         self.batch_shape = x0.shape[: x0.ndim - len(m.point_shape)]
-        self.reanchor_tol = 1e-9 * model.scale_ if reanchor_tol is None else real_number(reanchor_tol, "reanchor_tol", lower=0.0)
+        self.reanchor_tol = (
+            1e-9 * model.scale_ if reanchor_tol is None else real_number(reanchor_tol, "reanchor_tol", lower=0.0)
+        )
         c0 = model._to_chart_checked(m.projection(x0), what="start", bounded="x0").reshape(-1, m.dim)
         if mode == "closed_loop":
             a_std, res, jac = model._inverse_std(c0 / model.scale_, None)
@@ -1078,7 +1090,9 @@ class Reproduction:
         if measured is not None:
             meas = model.checked_state(measured, "measured")
             if meas.shape != self.point.shape:
-                raise ValueError(f"measured has shape {meas.shape}; the reproduction's points have shape {self.point.shape}")
+                raise ValueError(
+                    f"measured has shape {meas.shape}; the reproduction's points have shape {self.point.shape}"
+                )
             if self.mode == "closed_loop":
                 self._reanchor(meas)
         decay = np.exp(-model.gain_ * dt)
@@ -1104,7 +1118,9 @@ class Reproduction:
 
     def _reanchor(self, measured: Array) -> None:
         model = self.model
-        c_meas = model._to_chart_checked(model.manifold.projection(measured), what="measured point", bounded="measured").reshape(-1, model.manifold.dim)
+        c_meas = model._to_chart_checked(
+            model.manifold.projection(measured), what="measured point", bounded="measured"
+        ).reshape(-1, model.manifold.dim)
         moved = np.linalg.norm(c_meas - self.c, axis=1) > self.reanchor_tol
         if not np.any(moved):
             return

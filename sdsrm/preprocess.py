@@ -42,7 +42,9 @@ def _is_real_scalar(value: object) -> TypeGuard[numbers.Real | np.ndarray]:
     return isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"
 
 
-def real_number(value: object, name: str, *, lower: float = -math.inf, strict: bool = False, upper: float = math.inf) -> float:
+def real_number(
+    value: object, name: str, *, lower: float = -math.inf, strict: bool = False, upper: float = math.inf
+) -> float:
     """``value`` as a float if it is one finite real number in the given range.
 
     Parameters
@@ -135,7 +137,11 @@ def checked_points(manifold: Manifold, x: object, name: str) -> Array:
         raise ValueError(f"{name} has shape {arr.shape}; {manifold!r} expects (*batch, {', '.join(map(str, ps))})")
     flat = arr.reshape(-1, *ps)
     finite = np.isfinite(flat.reshape(len(flat), -1)).all(axis=1)
-    where = (lambda j: name) if arr.shape == ps else (lambda j: f"{name}[{', '.join(map(str, np.unravel_index(j, arr.shape[: arr.ndim - len(ps)])))}]")
+    where = (
+        (lambda j: name)
+        if arr.shape == ps
+        else (lambda j: f"{name}[{', '.join(map(str, np.unravel_index(j, arr.shape[: arr.ndim - len(ps)])))}]")
+    )
     if not finite.all():
         raise ValueError(f"{where(int(np.argmin(finite)))} contains NaN or inf")
     viol = np.atleast_1d(manifold.violation(flat))
@@ -209,8 +215,9 @@ def interpolate(manifold: Manifold, times: ArrayLike, demo: ArrayLike, new_times
     demo = np.asarray(demo, dtype=float)
     new_times = np.clip(np.asarray(new_times, dtype=float), times[0], times[-1])
     if times.ndim != 1 or times.shape[0] < 2 or demo.shape[0] != times.shape[0]:
-        raise ValueError(f"times must have shape (L,) with L >= 2 matching demo's {demo.shape[0]} samples, "
-                         f"got {times.shape}")
+        raise ValueError(
+            f"times must have shape (L,) with L >= 2 matching demo's {demo.shape[0]} samples, got {times.shape}"
+        )
     i = np.clip(np.searchsorted(times, new_times, side="right") - 1, 0, times.shape[0] - 2)
     frac = ((new_times - times[i]) / (times[i + 1] - times[i])).reshape(-1, *([1] * len(manifold.point_shape)))
     base = demo[i]
@@ -312,7 +319,9 @@ def _sample_namer(demo: int) -> Callable[[int], str]:
     return lambda j: f"demo {demo}, sample {j}"
 
 
-def _checked_points(manifold: Manifold, d: Array, where: Callable[[int], str], error: type[ValueError] = DemoError) -> Array:
+def _checked_points(
+    manifold: Manifold, d: Array, where: Callable[[int], str], error: type[ValueError] = DemoError
+) -> Array:
     """Samples ``d`` (``(L, *point_shape)``, finite) checked to lie on ``manifold`` and cleaned.
 
     Unit vectors within :data:`UNIT_NORM_TOLERANCE` are renormalised, SPD matrices symmetrised

@@ -47,7 +47,15 @@ from .model import (
     model_file_errors,
     unchanged_on_failure,
 )
-from .preprocess import DemoError, consistent_quaternions, positive_number, real_number, resample, validate_demos, whole_number
+from .preprocess import (
+    DemoError,
+    consistent_quaternions,
+    positive_number,
+    real_number,
+    resample,
+    validate_demos,
+    whole_number,
+)
 from .stiffness import stiffness_from_demos
 
 T = TypeVar("T")
@@ -82,7 +90,8 @@ SKILL_FORMAT_VERSION = 1
 SKILL_MIGRATIONS: dict[int, Migration] = {0: set_version(1)}
 #: The :class:`sdsrm.SDSRM` options ``motion_options`` may set (the skill sets the others).
 MOTION_OPTION_NAMES = frozenset(
-    name for name, p in inspect.signature(SDSRM.__init__).parameters.items()
+    name
+    for name, p in inspect.signature(SDSRM.__init__).parameters.items()
     if p.kind is inspect.Parameter.KEYWORD_ONLY and name not in ("gain", "seed")
 )
 
@@ -161,11 +170,15 @@ class PoseSkill:
         options = MOTION_OPTIONS if motion_options is None else motion_options
         if not isinstance(options, dict) or not set(options) <= MOTION_OPTION_NAMES:
             unknown = sorted(set(options) - MOTION_OPTION_NAMES) if isinstance(options, dict) else options
-            raise ValueError(f"motion_options must be a dict of SDSRM options {sorted(MOTION_OPTION_NAMES)}; got {unknown!r}")
+            raise ValueError(
+                f"motion_options must be a dict of SDSRM options {sorted(MOTION_OPTION_NAMES)}; got {unknown!r}"
+            )
         # Checked now, by the estimator that will use them, rather than at the first fit.
         SDSRM(Euclidean(3), self.n_components, gain=self.gain, seed=self.seed, **options)
         self.motion_options = dict(options)
-        self.speed_limit_factor = None if speed_limit_factor is None else positive_number(speed_limit_factor, "speed_limit_factor")
+        self.speed_limit_factor = (
+            None if speed_limit_factor is None else positive_number(speed_limit_factor, "speed_limit_factor")
+        )
 
     # ----------------------------------------------------------------------------- fit
     def fit(self, positions: Iterable[ArrayLike], orientations: Iterable[ArrayLike], dt: float) -> PoseSkill:
@@ -222,13 +235,17 @@ class PoseSkill:
         times["position_s"] = time.perf_counter() - t
         t = time.perf_counter()
         if moves_q:
-            self.orientation_model = _named("orientations", SDSRM(UnitQuaternion(), self.n_components, **kw).fit, ori, dt)
+            self.orientation_model = _named(
+                "orientations", SDSRM(UnitQuaternion(), self.n_components, **kw).fit, ori, dt
+            )
         times["orientation_s"] = time.perf_counter() - t
         gain = (self.position_model if moves_p else self.orientation_model).gain_
         if not moves_p:
             self.position_model = SDSRM.base_only(Euclidean(3), np.mean([p[-1] for p in pos], axis=0), dt, gain)
         if not moves_q:
-            self.orientation_model = SDSRM.base_only(UnitQuaternion(), UnitQuaternion().mean(np.stack([q[-1] for q in ori])), dt, gain)
+            self.orientation_model = SDSRM.base_only(
+                UnitQuaternion(), UnitQuaternion().mean(np.stack([q[-1] for q in ori])), dt, gain
+            )
 
         # Stiffness profiles from the time-aligned demonstrations (eqs. 22-24).
         t = time.perf_counter()
@@ -388,7 +405,9 @@ class PoseSkill:
 
     @classmethod
     def _from_files(cls, files: dict[str, Array], source: str) -> PoseSkill:
-        meta = _config_entry(files, "skill", "sdsrm-pose-skill", "an sdsrm pose-skill", SKILL_FORMAT_VERSION, SKILL_MIGRATIONS)
+        meta = _config_entry(
+            files, "skill", "sdsrm-pose-skill", "an sdsrm pose-skill", SKILL_FORMAT_VERSION, SKILL_MIGRATIONS
+        )
         skill = cls(
             _field(meta, "n_components"),
             k_p_goal=_field(meta, "k_p_goal"),
@@ -401,7 +420,12 @@ class PoseSkill:
             # Skills saved before the limit existed ran without one.
             speed_limit_factor=meta.get("speed_limit_factor"),
         )
-        expected = {"position_model": Euclidean(3), "orientation_model": UnitQuaternion(), "stiffness_p_model": SPD(3), "stiffness_o_model": SPD(3)}
+        expected = {
+            "position_model": Euclidean(3),
+            "orientation_model": UnitQuaternion(),
+            "stiffness_p_model": SPD(3),
+            "stiffness_o_model": SPD(3),
+        }
         for part in cls._PARTS:
             model = SDSRM.from_arrays(files, source=source, prefix=part + "/")
             if repr(model.manifold) != repr(expected[part]):
@@ -412,8 +436,14 @@ class PoseSkill:
         if not isinstance(report, dict):
             raise ValueError(f"'fit_report' must be a JSON object, got {type(report).__name__}")
         skill.fit_report = report
-        skill.default_start_ = (_point_entry(files, "default_start_p", Euclidean(3)), _point_entry(files, "default_start_q", UnitQuaternion()))
-        for name, attr in (("stiffness_profile_p", "stiffness_profile_p_"), ("stiffness_profile_o", "stiffness_profile_o_")):
+        skill.default_start_ = (
+            _point_entry(files, "default_start_p", Euclidean(3)),
+            _point_entry(files, "default_start_q", UnitQuaternion()),
+        )
+        for name, attr in (
+            ("stiffness_profile_p", "stiffness_profile_p_"),
+            ("stiffness_profile_o", "stiffness_profile_o_"),
+        ):
             raw = files.get(name)
             length = raw.shape[0] if raw is not None and raw.ndim == 3 else -1
             profile = _array_entry(files, name, (max(length, 1), 3, 3))
@@ -454,8 +484,12 @@ class PoseReproduction:
         tol_q = REANCHOR_ANGLE_RAD / 2.0  # chart coordinates of quaternions are half angles
         p0 = _checked_part(skill.position_model.checked_state, "p0", p0, (3,))
         q0 = _checked_part(skill.orientation_model.checked_state, "q0", q0, (4,))
-        self._pos: Reproduction = skill.position_model.start(p0, reanchor_tol=tol_p, max_speed=skill._speed_limit(skill.position_model))
-        self._ori: Reproduction = skill.orientation_model.start(q0, reanchor_tol=tol_q, max_speed=skill._speed_limit(skill.orientation_model))
+        self._pos: Reproduction = skill.position_model.start(
+            p0, reanchor_tol=tol_p, max_speed=skill._speed_limit(skill.position_model)
+        )
+        self._ori: Reproduction = skill.orientation_model.start(
+            q0, reanchor_tol=tol_q, max_speed=skill._speed_limit(skill.orientation_model)
+        )
         kp0 = skill.stiffness_profile_p_[0]
         ko0 = skill.stiffness_profile_o_[0]
         self._kp: Reproduction = skill.stiffness_p_model.start(kp0)
@@ -479,7 +513,9 @@ class PoseReproduction:
         ahead = model.from_chart(c + h * cdot)
         return 2.0 * quat_log(quat_multiply(ahead, quat_conjugate(self._ori.point))) / h
 
-    def step(self, dt: float | None = None, measured_p: ArrayLike | None = None, measured_q: ArrayLike | None = None) -> DesiredPose:
+    def step(
+        self, dt: float | None = None, measured_p: ArrayLike | None = None, measured_q: ArrayLike | None = None
+    ) -> DesiredPose:
         """Advance by ``dt`` (default the training ``dt``) and return the new desired pose.
 
         ``measured_p`` / ``measured_q``: the robot's actual pose. Further than 2 cm / 0.05 rad from
@@ -499,5 +535,12 @@ class PoseReproduction:
         kp = self._kp.step(dt)
         ko = self._ko.step(dt)
         self.time += dt
-        self.current = DesiredPose(p=p.copy(), q=q.copy(), v=self._pos.velocity.copy(), w=self._angular_velocity(), K_p=kp.copy(), K_o=ko.copy())
+        self.current = DesiredPose(
+            p=p.copy(),
+            q=q.copy(),
+            v=self._pos.velocity.copy(),
+            w=self._angular_velocity(),
+            K_p=kp.copy(),
+            K_o=ko.copy(),
+        )
         return self.current

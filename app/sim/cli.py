@@ -47,15 +47,32 @@ def _info() -> None:
 def _stack(argv: Sequence[str]) -> int:
     from .experiment import RUNS, format_table, results_to_json, run_stacking, save_plots
 
-    parser = argparse.ArgumentParser(prog="sdsrm-sim stack", description="The bottle-stacking experiment in simulation.")
+    parser = argparse.ArgumentParser(
+        prog="sdsrm-sim stack", description="The bottle-stacking experiment in simulation."
+    )
     parser.add_argument("--plots", type=Path, metavar="DIR", help="write PNG plots to DIR")
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the per-run figures to FILE")
-    parser.add_argument("--duration", type=float, default=10.0, metavar="S", help="simulated seconds per run (default 10)")
-    parser.add_argument("--skill-rate", type=float, default=RUNTIME.experiment_skill_rate_hz, metavar="HZ",
-                        help=f"skill update rate, a divisor of 1000 (default {RUNTIME.experiment_skill_rate_hz:g})")
+    parser.add_argument(
+        "--duration", type=float, default=10.0, metavar="S", help="simulated seconds per run (default 10)"
+    )
+    parser.add_argument(
+        "--skill-rate",
+        type=float,
+        default=RUNTIME.experiment_skill_rate_hz,
+        metavar="HZ",
+        help=f"skill update rate, a divisor of 1000 (default {RUNTIME.experiment_skill_rate_hz:g})",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the demonstrations and the GMMs (default 0)")
-    parser.add_argument("--runs", nargs="+", choices=list(RUNS), default=list(RUNS), help="runs to execute (default all)")
-    parser.add_argument("--push-force", type=float, nargs=3, metavar=("FX", "FY", "FZ"), help="push run: force (N, base frame; default 0 25 0)")
+    parser.add_argument(
+        "--runs", nargs="+", choices=list(RUNS), default=list(RUNS), help="runs to execute (default all)"
+    )
+    parser.add_argument(
+        "--push-force",
+        type=float,
+        nargs=3,
+        metavar=("FX", "FY", "FZ"),
+        help="push run: force (N, base frame; default 0 25 0)",
+    )
     parser.add_argument("--push-start", type=float, metavar="S", help="push run: start time (s; default 3)")
     parser.add_argument("--push-duration", type=float, metavar="S", help="push run: duration (s; default 0.3)")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -85,22 +102,54 @@ def _stack(argv: Sequence[str]) -> int:
 
 
 def _drill(argv: Sequence[str]) -> int:
-    from .drilling import DRILL_FORCE_N, DRILL_TORQUE_NM, drilling_to_json, format_drilling, run_drilling, save_drilling_plots
+    from .drilling import (
+        DRILL_FORCE_N,
+        DRILL_TORQUE_NM,
+        drilling_to_json,
+        format_drilling,
+        run_drilling,
+        save_drilling_plots,
+    )
 
     parser = argparse.ArgumentParser(prog="sdsrm-sim drill", description="The drilling experiment in simulation.")
     parser.add_argument("--plots", type=Path, metavar="DIR", help="write PNG plots to DIR")
     parser.add_argument("--json", type=Path, metavar="FILE", help="write the figures and settings to FILE")
-    parser.add_argument("--force", type=float, default=DRILL_FORCE_N, metavar="N", help=f"drill push along the drilling direction (default {DRILL_FORCE_N:g} N)")
-    parser.add_argument("--torque", type=float, default=DRILL_TORQUE_NM, metavar="NM", help=f"drill torque about it (default {DRILL_TORQUE_NM:g} Nm)")
-    parser.add_argument("--load-start", type=float, default=7.0, metavar="S", help="when the drill starts (default 7 s)")
-    parser.add_argument("--load-duration", type=float, default=4.0, metavar="S", help="how long it loads the plate (default 4 s)")
-    parser.add_argument("--after", type=float, default=3.0, metavar="S", help="simulated time after the release (default 3 s)")
+    parser.add_argument(
+        "--force",
+        type=float,
+        default=DRILL_FORCE_N,
+        metavar="N",
+        help=f"drill push along the drilling direction (default {DRILL_FORCE_N:g} N)",
+    )
+    parser.add_argument(
+        "--torque",
+        type=float,
+        default=DRILL_TORQUE_NM,
+        metavar="NM",
+        help=f"drill torque about it (default {DRILL_TORQUE_NM:g} Nm)",
+    )
+    parser.add_argument(
+        "--load-start", type=float, default=7.0, metavar="S", help="when the drill starts (default 7 s)"
+    )
+    parser.add_argument(
+        "--load-duration", type=float, default=4.0, metavar="S", help="how long it loads the plate (default 4 s)"
+    )
+    parser.add_argument(
+        "--after", type=float, default=3.0, metavar="S", help="simulated time after the release (default 3 s)"
+    )
     parser.add_argument("--demos", type=int, default=3, metavar="N", help="number of demonstrations (default 3)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the demonstrations and the GMMs (default 0)")
-    parser.add_argument("--skill-rate", type=float, default=RUNTIME.experiment_skill_rate_hz, metavar="HZ",
-                        help=f"skill update rate, a divisor of 1000 (default {RUNTIME.experiment_skill_rate_hz:g})")
     parser.add_argument(
-        "--closed-loop-load", action="store_true", help="step the skill with the measured pose during the load too (it gives way)"
+        "--skill-rate",
+        type=float,
+        default=RUNTIME.experiment_skill_rate_hz,
+        metavar="HZ",
+        help=f"skill update rate, a divisor of 1000 (default {RUNTIME.experiment_skill_rate_hz:g})",
+    )
+    parser.add_argument(
+        "--closed-loop-load",
+        action="store_true",
+        help="step the skill with the measured pose during the load too (it gives way)",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     args = parser.parse_args(list(argv))
@@ -133,9 +182,23 @@ def _drill(argv: Sequence[str]) -> int:
 def _far_starts(argv: Sequence[str]) -> int:
     from .far_starts import format_far_starts, measure_far_starts
 
-    parser = argparse.ArgumentParser(prog="sdsrm-sim far-starts", description="Desired paths from starts beside the demonstrations.")
-    parser.add_argument("--offset", type=float, default=0.3, metavar="M", help="distance of the starts from the demos' starts (default 0.3 m)")
-    parser.add_argument("--angle", type=float, default=0.5, metavar="RAD", help="rotation of the starts from the demos' (default 0.5 rad)")
+    parser = argparse.ArgumentParser(
+        prog="sdsrm-sim far-starts", description="Desired paths from starts beside the demonstrations."
+    )
+    parser.add_argument(
+        "--offset",
+        type=float,
+        default=0.3,
+        metavar="M",
+        help="distance of the starts from the demos' starts (default 0.3 m)",
+    )
+    parser.add_argument(
+        "--angle",
+        type=float,
+        default=0.5,
+        metavar="RAD",
+        help="rotation of the starts from the demos' (default 0.5 rad)",
+    )
     parser.add_argument("--starts", type=int, default=60, metavar="N", help="number of starts (default 60)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the demos, the GMMs and the start directions")
     args = parser.parse_args(list(argv))

@@ -152,7 +152,9 @@ def _drilling_reference(
     return human_reference(rng, waypoints, q_start, goal_q, duration, rotation_start=0.2, rotation_end=(0.70, 0.80))
 
 
-def record_drilling_demos(n_demos: int = 3, seed: int = 0, rate_hz: float = RUNTIME.demo_rate_hz, sim: PandaSim | None = None) -> PoseDemos:
+def record_drilling_demos(
+    n_demos: int = 3, seed: int = 0, rate_hz: float = RUNTIME.demo_rate_hz, sim: PandaSim | None = None
+) -> PoseDemos:
     """Record simulated kinesthetic drilling demonstrations (see the module docstring).
 
     Parameters
@@ -343,7 +345,11 @@ def run_drilling(
         release until the TCP stays within 1 mm and 0.2 deg of the goal), ``reach_time_s``
         (before the load), ``desired_max_off_goal_during_load_m`` (the skill keeps the goal).
     """
-    for name, value in (("load_start_s", load_start_s), ("load_duration_s", load_duration_s), ("after_load_s", after_load_s)):
+    for name, value in (
+        ("load_start_s", load_start_s),
+        ("load_duration_s", load_duration_s),
+        ("after_load_s", after_load_s),
+    ):
         if not (np.isfinite(value) and value > 0):
             raise ValueError(f"{name} must be positive, got {value}")
     if not (np.isfinite(force_n) and np.isfinite(torque_nm)):
@@ -427,7 +433,13 @@ def run_drilling(
 def drilling_to_json(results: DrillingResults) -> dict[str, Any]:
     """The figures as plain JSON data: the figures at the top level, ``settings``, ``paper``, ``passed``."""
     passed = results.passed()
-    return {**results.figures, "passed": passed, "pass": all(passed.values()), "paper": PAPER, "settings": results.settings}
+    return {
+        **results.figures,
+        "passed": passed,
+        "pass": all(passed.values()),
+        "paper": PAPER,
+        "settings": results.settings,
+    }
 
 
 def format_drilling(results: DrillingResults) -> str:
@@ -437,9 +449,17 @@ def format_drilling(results: DrillingResults) -> str:
     rows = [
         ("stiffness along d at the load (N/m)", f"{f['K_p_along_at_load']:.0f}", f"{PAPER['k_p_goal']:.0f}"),
         ("stiffness about d at the load (Nm/rad)", f"{f['K_o_about_at_load']:.1f}", f"{PAPER['k_o_goal']:.0f}"),
-        ("max position deviation along d", f"{f['max_pos_dev_m'] * 100:.2f} cm", f"{PAPER['max_pos_dev_m'] * 100:.1f} cm"),
+        (
+            "max position deviation along d",
+            f"{f['max_pos_dev_m'] * 100:.2f} cm",
+            f"{PAPER['max_pos_dev_m'] * 100:.1f} cm",
+        ),
         ("reaction force (spring term)", f"{f['reaction_force_n']:.1f} N", f"{PAPER['reaction_force_n']:.0f} N"),
-        ("max orientation deviation about d", f"{f['max_ori_dev_deg']:.2f} deg", f"{PAPER['max_ori_dev_deg']:.1f} deg (about z)"),
+        (
+            "max orientation deviation about d",
+            f"{f['max_ori_dev_deg']:.2f} deg",
+            f"{PAPER['max_ori_dev_deg']:.1f} deg (about z)",
+        ),
         ("reaction torque (spring term)", f"{f['reaction_torque_nm']:.2f} Nm", f"{PAPER['reaction_torque_nm']:.1f} Nm"),
     ]
     width = max(len(r[0]) for r in rows)
@@ -454,18 +474,21 @@ def format_drilling(results: DrillingResults) -> str:
     lines += [f"{a:{width}s}  {b:>12s}  {c:>20s}" for a, b, c in rows]
     lines.append("")
     lines.append(
-        f"K^-1 load: {f['predicted_pos_dev_m'] * 100:.2f} cm, {f['predicted_ori_dev_deg']:.2f} deg (measured / predicted "
+        f"K^-1 load: {f['predicted_pos_dev_m'] * 100:.2f} cm, {f['predicted_ori_dev_deg']:.2f} deg (measured / "
+        "predicted "
         f"{f['pos_dev_ratio']:.3f}, {f['ori_dev_ratio']:.3f}); steady (last 0.5 s of the load): "
         f"{f['pos_dev_steady_m'] * 100:.2f} cm / {f['reaction_force_steady_n']:.1f} N, "
         f"{f['ori_dev_steady_deg']:.2f} deg / {f['reaction_torque_steady_nm']:.2f} Nm"
     )
     lines.append(
-        f"tilt across d (the push's moment about the TCP) up to {f['max_tilt_across_deg']:.2f} deg; desired pose within "
+        f"tilt across d (the push's moment about the TCP) up to {f['max_tilt_across_deg']:.2f} deg; desired "
+        "pose within "
         f"{f['desired_max_off_goal_during_load_m'] * 1e3:.2f} mm of the goal during the load"
     )
     kp, ko = f["K_p_eig_at_load"], f["K_o_eig_at_load"]
     lines.append(
-        f"stiffness eigenvalues: K_p {f['K_p_eig_min_over_run']:.0f} .. {f['K_p_eig_max_over_run']:.0f} N/m over the run, "
+        f"stiffness eigenvalues: K_p {f['K_p_eig_min_over_run']:.0f} .. {f['K_p_eig_max_over_run']:.0f} N/m "
+        "over the run, "
         f"{'/'.join(f'{x:.0f}' for x in kp)} at the load; K_o {f['K_o_eig_min_over_run']:.1f} .. "
         f"{f['K_o_eig_max_over_run']:.1f} Nm/rad, {'/'.join(f'{x:.1f}' for x in ko)} at the load"
     )
@@ -535,8 +558,12 @@ def save_drilling_plots(results: DrillingResults, out_dir: str | Path) -> list[P
         twin.set_ylabel(react_label, color="tab:red")
         a.axvspan(t_on, t_off, color="orange", alpha=0.2)
         a.set_xlabel("time (s)")
-    ax[1, 0].set_title(f"max {f['max_pos_dev_m'] * 100:.2f} cm, {f['reaction_force_n']:.1f} N (paper: 3.1 cm, 31 N)", fontsize=9)
-    ax[1, 1].set_title(f"max {f['max_ori_dev_deg']:.2f} deg, {f['reaction_torque_nm']:.2f} Nm (paper: 1.8 deg, 4.7 Nm)", fontsize=9)
+    ax[1, 0].set_title(
+        f"max {f['max_pos_dev_m'] * 100:.2f} cm, {f['reaction_force_n']:.1f} N (paper: 3.1 cm, 31 N)", fontsize=9
+    )
+    ax[1, 1].set_title(
+        f"max {f['max_ori_dev_deg']:.2f} deg, {f['reaction_torque_nm']:.2f} Nm (paper: 1.8 deg, 4.7 Nm)", fontsize=9
+    )
     fig.suptitle(
         f"drilling: stiffness along the motion and the drill load ({s['force_n']:g} N, {s['torque_nm']:g} Nm); "
         f"back within 1 mm {f['back_within_1mm_s']:.2f} s after the release"
@@ -568,4 +595,3 @@ def save_drilling_plots(results: DrillingResults, out_dir: str | Path) -> list[P
     plt.close(fig)
     written.append(path)
     return written
-

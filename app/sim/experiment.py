@@ -132,7 +132,9 @@ def _push_analysis(push: RunResult, reference: RunResult) -> None:
             "predicted_deflection_along_force_m": float(predicted @ u),
             "deflection_ratio": float(along[late].mean() / (predicted @ u)),
             "predicted_deflection_along_force_push_end_m": (
-                float(np.asarray(m["predicted_deflection_push_end_m"]) @ u) if "predicted_deflection_push_end_m" in m else None
+                float(np.asarray(m["predicted_deflection_push_end_m"]) @ u)
+                if "predicted_deflection_push_end_m" in m
+                else None
             ),
             "recovered_within_1mm_s": None if recovered is None else float(recovered - t1),
         }
@@ -221,7 +223,10 @@ def run_stacking(
             )
         results[name] = execute(sim, skill, spec, start, duration_s, skill_rate_hz)
         m = results[name].metrics
-        log(f"run {name}: {m['final_pos_err_m'] * 1e3:.2f} mm, {m['final_ori_err_deg']:.3f} deg, RTF {m['real_time_factor']:.1f}")
+        log(
+            f"run {name}: {m['final_pos_err_m'] * 1e3:.2f} mm, {m['final_ori_err_deg']:.3f} deg, RTF "
+            f"{m['real_time_factor']:.1f}"
+        )
     if "push" in results:
         _push_analysis(results["push"], results["original"])
     # Back to the demonstrated goal.
@@ -263,7 +268,11 @@ def format_table(results: StackingResults) -> str:
         f"{'reach':>6s} {'settle':>6s} {'RTF':>5s} {'RTF cpu':>7s}  {'K_p start -> goal (N/m)':28s} "
         f"{'K_o start -> goal (Nm/rad)':26s} result"
     )
-    lines = [head, f"{'target':9s} {'<= 5 mm':>9s} {'<= 1 deg':>9s} {'':>10s} {'<= 1e-12':>9s} {'':>6s} {'':>6s} {'>= 5':>5s}", "-" * len(head)]
+    lines = [
+        head,
+        f"{'target':9s} {'<= 5 mm':>9s} {'<= 1 deg':>9s} {'':>10s} {'<= 1e-12':>9s} {'':>6s} {'':>6s} {'>= 5':>5s}",
+        "-" * len(head),
+    ]
     for name, r in results.runs.items():
         m = r.metrics
         ok = passed[name]
@@ -271,8 +280,10 @@ def format_table(results: StackingResults) -> str:
         settle = "-" if m["settle_time_s"] is None else f"{m['settle_time_s']:.2f}"
         flags = "".join("" if v else f" {k}" for k, v in ok.items())
         lines.append(
-            f"{name:9s} {m['final_pos_err_m'] * 1e3:6.3f} mm {m['final_ori_err_deg']:5.3f} deg {m['rms_tracking_err_m'] * 1e3:7.2f} mm "
-            f"{m['unit_norm_dev']:9.1e} {reach:>6s} {settle:>6s} {m['real_time_factor']:5.1f} {m['real_time_factor_cpu']:7.1f}  "
+            f"{name:9s} {m['final_pos_err_m'] * 1e3:6.3f} mm {m['final_ori_err_deg']:5.3f} deg "
+            f"{m['rms_tracking_err_m'] * 1e3:7.2f} mm "
+            f"{m['unit_norm_dev']:9.1e} {reach:>6s} {settle:>6s} {m['real_time_factor']:5.1f} "
+            f"{m['real_time_factor_cpu']:7.1f}  "
             f"{_eig_str(m['K_p_start_eig']) + ' -> ' + _eig_str(m['K_p_goal_eig']):28s} "
             f"{_eig_str(m['K_o_start_eig']) + ' -> ' + _eig_str(m['K_o_goal_eig']):26s} "
             f"{'PASS' if all(ok.values()) else 'FAIL:' + flags}"
@@ -282,26 +293,35 @@ def format_table(results: StackingResults) -> str:
         f = np.asarray(m["push_force_n"])
         lines.append("")
         lines.append(
-            f"push: {np.linalg.norm(f):.0f} N along {np.round(f / np.linalg.norm(f), 2).tolist()} for {m['push_duration_s']:.2f} s at "
+            f"push: {np.linalg.norm(f):.0f} N along {np.round(f / np.linalg.norm(f), 2).tolist()} for "
+            f"{m['push_duration_s']:.2f} s at "
             f"t = {m['push_start_s']:.2f} s; K_p eigenvalues then {np.round(m['push_K_p_eig'], 0).tolist()} N/m"
         )
         lines.append(
-            f"      deflection along F (pushed - unpushed run, end of push) {m['deflection_along_force_m'] * 1e3:.1f} mm; "
-            f"K_p^-1 F along F {m['predicted_deflection_along_force_m'] * 1e3:.1f} mm (ratio {m['deflection_ratio']:.2f}); "
+            "      deflection along F (pushed - unpushed run, end of push) "
+            f"{m['deflection_along_force_m'] * 1e3:.1f} mm; "
+            f"K_p^-1 F along F {m['predicted_deflection_along_force_m'] * 1e3:.1f} mm (ratio "
+            f"{m['deflection_ratio']:.2f}); "
             + (
                 ""
                 if m.get("predicted_deflection_along_force_push_end_m") is None
-                else f"with the stiffness at the end of the push {m['predicted_deflection_along_force_push_end_m'] * 1e3:.1f} mm; "
+                else "with the stiffness at the end of the push "
+                f"{m['predicted_deflection_along_force_push_end_m'] * 1e3:.1f} mm; "
             )
             + f"max deflection {m['max_deflection_m'] * 1e3:.1f} mm; back within 1 mm "
-            + ("never" if m["recovered_within_1mm_s"] is None else f"{m['recovered_within_1mm_s']:.2f} s after the push")
+            + (
+                "never"
+                if m["recovered_within_1mm_s"] is None
+                else f"{m['recovered_within_1mm_s']:.2f} s after the push"
+            )
         )
     s = results.settings
     lines.append("")
     lines.append(
         f"demos: {len(s['demo_samples'])} x {s['demo_samples']} samples at {s['demo_rate_hz']:g} Hz, recorded in "
         f"{s['demo_record_time_s']:.1f} s; skill ({s['n_components']} Gaussians per system) trained in "
-        f"{s['fit_report']['train_time_s']:.2f} s; skill stepped at {s['skill_rate_hz']:g} Hz, controller and physics at 1 kHz; "
+        f"{s['fit_report']['train_time_s']:.2f} s; skill stepped at {s['skill_rate_hz']:g} Hz, controller and "
+        "physics at 1 kHz; "
         f"{s['duration_s']:g} s simulated per run"
     )
     lines.append("reach: TCP stays within 5 mm and 1 deg of the goal from then on; settle: within 1 mm and 0.2 deg (s)")
@@ -337,7 +357,14 @@ def save_plots(results: StackingResults, out_dir: str | Path) -> list[Path]:
         sign = np.where((r.q_d @ r.spec.goal_q)[:, None] < 0, -1.0, 1.0)
         for i, c in enumerate("wxyz"):
             ax[0, 1].plot(r.t, sign[:, 0] * r.q_d[:, i], "--", color=colors[i], label=f"{c} desired")
-            ax[0, 1].plot(r.t, sign[:, 0] * r.q[:, i] * np.sign(np.sum(r.q * r.q_d, axis=1)), "-", color=colors[i], alpha=0.7, label=f"{c} executed")
+            ax[0, 1].plot(
+                r.t,
+                sign[:, 0] * r.q[:, i] * np.sign(np.sum(r.q * r.q_d, axis=1)),
+                "-",
+                color=colors[i],
+                alpha=0.7,
+                label=f"{c} executed",
+            )
         ax[0, 1].set_ylabel("quaternion")
         ax[0, 1].legend(ncol=4, fontsize=7)
         for i in range(3):
@@ -353,7 +380,8 @@ def save_plots(results: StackingResults, out_dir: str | Path) -> list[Path]:
                 a.axvspan(r.spec.push_start_s, r.spec.push_start_s + r.spec.push_duration_s, color="orange", alpha=0.2)
         m = r.metrics
         fig.suptitle(
-            f"stacking run '{name}': final error {m['final_pos_err_m'] * 1e3:.2f} mm, {m['final_ori_err_deg']:.3f} deg; "
+            f"stacking run '{name}': final error {m['final_pos_err_m'] * 1e3:.2f} mm, "
+            f"{m['final_ori_err_deg']:.3f} deg; "
             f"RMS tracking {m['rms_tracking_err_m'] * 1e3:.1f} mm"
         )
         fig.tight_layout()
@@ -389,7 +417,9 @@ def save_plots(results: StackingResults, out_dir: str | Path) -> list[Path]:
         fig, ax = plt.subplots(figsize=(8, 4))
         ax.plot(r.t, dev @ u * 1e3, label="deflection along F (pushed - unpushed)")
         ax.plot(r.t, np.linalg.norm(dev, axis=1) * 1e3, label="|deflection|")
-        ax.axhline(m["predicted_deflection_along_force_m"] * 1e3, color="k", ls="--", label="K_p^-1 F along F (at the push)")
+        ax.axhline(
+            m["predicted_deflection_along_force_m"] * 1e3, color="k", ls="--", label="K_p^-1 F along F (at the push)"
+        )
         ax.axvspan(m["push_start_s"], m["push_start_s"] + m["push_duration_s"], color="orange", alpha=0.2, label="push")
         ax.set_xlim(m["push_start_s"] - 0.5, m["push_start_s"] + m["push_duration_s"] + 1.5)
         ax.set_xlabel("time (s)")

@@ -3,7 +3,8 @@
 ``sdsrm-sim far-starts``: :class:`sdsrm.skill.PoseSkill` is trained on the simulated stacking
 demonstrations with the motion options of each setting and rolled out (desired poses only, no
 physics) from starts moved ``offset`` metres in random directions from the demonstrations'
-starts and turned ``angle`` radians about random axes, and from the demonstrations' own starts with the goal moved to the paper's moved rack.
+starts and turned ``angle`` radians about random axes, and from the demonstrations' own starts
+with the goal moved to the paper's moved rack.
 Far from every demonstration a GMR map can be steep, and the desired pose then moves much
 faster than anything demonstrated; the table shows how often, how fast, what each of the
 skill's options (:data:`sdsrm.skill.MOTION_OPTIONS`, the speed limit) does about it, and that
@@ -134,6 +135,7 @@ def format_far_starts(
         lines.append(
             f"{r.label:32s} {r.rmse_m * 1e3:6.1f} mm {r.peak_speed_median:6.3f} / {r.peak_speed_max:6.3f} m/s"
             f" {r.peak_angular_median:6.2f} / {r.peak_angular_max:5.2f} rad/s {r.n_fast:4d}/{r.n_paths:<4d}"
-            f" {r.moved_step_max_m * 1e3:12.1f} mm {r.final_error_max_m * 1e3:7.3f} mm {np.degrees(r.final_error_max_rad):5.3f} deg"
+            f" {r.moved_step_max_m * 1e3:12.1f} mm {r.final_error_max_m * 1e3:7.3f} mm "
+            f"{np.degrees(r.final_error_max_rad):5.3f} deg"
         )
     return "\n".join(lines)

@@ -29,7 +29,15 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d
 
-from sdsrm.manifolds import quat_angle, quat_conjugate, quat_exp, quat_from_rotvec, quat_log, quat_multiply, quat_rotation_vector
+from sdsrm.manifolds import (
+    quat_angle,
+    quat_conjugate,
+    quat_exp,
+    quat_from_rotvec,
+    quat_log,
+    quat_multiply,
+    quat_rotation_vector,
+)
 
 from .defaults import RUNTIME
 from .simulation import PandaSim
@@ -356,7 +364,9 @@ def record_demos(
         err_p = np.linalg.norm(pos[-1] - goal_p)
         err_q = np.degrees(quat_angle(ori[-1], goal_q))
         if err_p > 5e-3 or err_q > 1.0:
-            raise ValueError(f"demo {d} ended {err_p * 1e3:.1f} mm / {err_q:.2f} deg from the goal: reference not reachable")
+            raise ValueError(
+                f"demo {d} ended {err_p * 1e3:.1f} mm / {err_q:.2f} deg from the goal: reference not reachable"
+            )
         out_p.append(pos)
         out_q.append(ori)
         out_j.append(np.array(rec_j))

@@ -110,9 +110,7 @@ TIMESTEP = RUNTIME.physics_dt_s
 STACK_GOAL_P: Array = np.array([0.474, 0.185, 0.155])
 """The paper's stacking goal position (m) in the robot base frame, shape (3,)."""
 STACK_GOAL_P.setflags(write=False)
-STACK_GOAL_Q: Array = np.array([-0.520, 0.542, 0.442, 0.491]) / np.linalg.norm(
-    [-0.520, 0.542, 0.442, 0.491]
-)
+STACK_GOAL_Q: Array = np.array([-0.520, 0.542, 0.442, 0.491]) / np.linalg.norm([-0.520, 0.542, 0.442, 0.491])
 """The paper's stacking goal orientation ``(w, x, y, z)``, normalised, shape (4,)."""
 STACK_GOAL_Q.setflags(write=False)
 STACK_MOVED_GOAL_P: Array = np.array([0.385, 0.143, 0.172])
@@ -154,7 +152,9 @@ DRILL_POINT_OFFSET: Array = np.array([0.0, 0.0, PLATE_HALF_SIZE[2] - _PLATE_GRIP
 """The hole (the plate's centre) in the TCP frame (m), shape (3,): below the fingers."""
 DRILL_POINT_OFFSET.setflags(write=False)
 _CONTAINER_FLOOR = 0.01  # thickness of the container's bottom (m)
-DRILL_START_P: Array = CONTAINER_CENTER + np.array([0.0, 0.0, _CONTAINER_FLOOR + 2 * PLATE_HALF_SIZE[2] - _PLATE_GRIP_DEPTH])
+DRILL_START_P: Array = CONTAINER_CENTER + np.array(
+    [0.0, 0.0, _CONTAINER_FLOOR + 2 * PLATE_HALF_SIZE[2] - _PLATE_GRIP_DEPTH]
+)
 """TCP position (m) grasping the plate standing in the middle of the container, shape (3,)."""
 DRILL_START_P.setflags(write=False)
 DRILL_START_Q: Array = np.array([0.0, 1.0, 0.0, 0.0])
@@ -363,7 +363,9 @@ def _table_objects() -> list[SceneObject]:
     identity = np.array([1.0, 0.0, 0.0, 0.0])
     floor_rgba = (0.85, 0.85, 0.85, 1.0)
     objects = [
-        SceneObject("floor", "plane", (2.0, 2.0), np.array([0.0, 0.0, -TABLE_HEIGHT]), identity, floor_rgba, collides=True),
+        SceneObject(
+            "floor", "plane", (2.0, 2.0), np.array([0.0, 0.0, -TABLE_HEIGHT]), identity, floor_rgba, collides=True
+        ),
         SceneObject(
             "table_top",
             "box",
@@ -475,12 +477,24 @@ def _drill_objects(gp: Array, gq: Array) -> list[SceneObject]:
         return SceneObject(name, "box", half, c + np.asarray(offset), identity, blue)
 
     objects = [
-        part("container_bottom", (0.0, 0.0, _CONTAINER_FLOOR / 2), (inner[0] + wall, inner[1] + wall, _CONTAINER_FLOOR / 2)),
+        part(
+            "container_bottom",
+            (0.0, 0.0, _CONTAINER_FLOOR / 2),
+            (inner[0] + wall, inner[1] + wall, _CONTAINER_FLOOR / 2),
+        ),
         part("container_wall_front", (0.0, inner[1] + wall / 2, wall_h / 2), (inner[0] + wall, wall / 2, wall_h / 2)),
         part("container_wall_back", (0.0, -inner[1] - wall / 2, wall_h / 2), (inner[0] + wall, wall / 2, wall_h / 2)),
         part("container_wall_left", (-inner[0] - wall / 2, 0.0, wall_h / 2), (wall / 2, inner[1], wall_h / 2)),
         part("container_wall_right", (inner[0] + wall / 2, 0.0, wall_h / 2), (wall / 2, inner[1], wall_h / 2)),
-        SceneObject("plate", "box", PLATE_HALF_SIZE, DRILL_POINT_OFFSET.copy(), identity, (0.80, 0.62, 0.40, 1.0), parent=TCP_SITE),
+        SceneObject(
+            "plate",
+            "box",
+            PLATE_HALF_SIZE,
+            DRILL_POINT_OFFSET.copy(),
+            identity,
+            (0.80, 0.62, 0.40, 1.0),
+            parent=TCP_SITE,
+        ),
     ]
     hole, direction = drill_axis(gp, gq)
     # A frame whose z axis is the drill axis (cylinders and the drill body are drawn along local z).
@@ -493,7 +507,9 @@ def _drill_objects(gp: Array, gq: Array) -> list[SceneObject]:
     grey, dark = (0.55, 0.55, 0.58, 1.0), (0.15, 0.15, 0.17, 1.0)
     objects += [
         SceneObject("drill_bit", "cylinder", (0.004, bit_half), face - bit_half * direction, axis_q, grey),
-        SceneObject("drill_body", "box", (0.03, 0.03, body_half), face - (2 * bit_half + body_half) * direction, axis_q, dark),
+        SceneObject(
+            "drill_body", "box", (0.03, 0.03, body_half), face - (2 * bit_half + body_half) * direction, axis_q, dark
+        ),
     ]
     return objects
 

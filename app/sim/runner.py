@@ -49,8 +49,9 @@ TIME_SLACK_S = 1e-9
 class ReproductionLike(Protocol):
     """What the stepper needs of a skill's online generator (:meth:`sdsrm.skill.PoseSkill.start`)."""
 
-    def step(self, dt: float | None = None, measured_p: ArrayLike | None = None,
-             measured_q: ArrayLike | None = None) -> DesiredPose: ...
+    def step(
+        self, dt: float | None = None, measured_p: ArrayLike | None = None, measured_q: ArrayLike | None = None
+    ) -> DesiredPose: ...
 
 
 @dataclass(frozen=True)
@@ -206,7 +207,9 @@ class SkillStepper:
         q = np.asarray(d.q, dtype=float)
         if h == 0.0:
             return p, q
-        return p + h * np.asarray(d.v, dtype=float), quat_multiply(quat_exp((0.5 * h) * np.asarray(d.w, dtype=float)), q)
+        return p + h * np.asarray(d.v, dtype=float), quat_multiply(
+            quat_exp((0.5 * h) * np.asarray(d.w, dtype=float)), q
+        )
 
     def _holding(self, t: float) -> bool:
         return self._hold is not None and self._hold[0] - TIME_SLACK_S <= t < self._hold[1] - TIME_SLACK_S
@@ -249,7 +252,6 @@ class RunSpec:
     hold_plan_after_push_s: float | None = None
 
 
-
 @dataclass
 class RunResult:
     """Trajectories (1 kHz) and figures of one run.
@@ -282,7 +284,6 @@ class RunResult:
     K_p: Array
     K_o: Array
     metrics: dict[str, Any] = field(default_factory=dict)
-
 
 
 def angle_deg(q: Array, g: Array) -> Array:
@@ -440,7 +441,11 @@ def execute(
                 "push_force_n": f.tolist(),
                 "push_start_s": spec.push_start_s,
                 "push_duration_s": spec.push_duration_s,
-                **({} if spec.push_torque is None else {"push_torque_nm": np.asarray(spec.push_torque, dtype=float).tolist()}),
+                **(
+                    {}
+                    if spec.push_torque is None
+                    else {"push_torque_nm": np.asarray(spec.push_torque, dtype=float).tolist()}
+                ),
                 "push_K_p_eig": np.linalg.eigvalsh(K_at_push).tolist(),
                 "predicted_deflection_m": np.linalg.solve(K_at_push, f).tolist(),
             }

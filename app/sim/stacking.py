@@ -36,8 +36,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from sdsrm.manifolds import quat_from_rotvec, quat_multiply
 
-from .kinesthetic import PoseDemos, human_reference, random_unit, record_demos
 from .defaults import RUNTIME
+from .kinesthetic import PoseDemos, human_reference, random_unit, record_demos
 from .panda import STACK_GOAL_P, STACK_GOAL_Q, STACK_START_JOINTS
 from .simulation import PandaSim
 
@@ -140,7 +140,9 @@ def record_stacking_demos(
     )
 
 
-def make_stacking_demos(n_demos: int = 3, seed: int = 0, rate_hz: float = RUNTIME.demo_rate_hz) -> tuple[list[Array], list[Array], float]:
+def make_stacking_demos(
+    n_demos: int = 3, seed: int = 0, rate_hz: float = RUNTIME.demo_rate_hz
+) -> tuple[list[Array], list[Array], float]:
     """Three (by default) realistic bottle-stacking demonstrations, recorded in simulation.
 
     See the module docstring for how they are made; deterministic for a given ``seed``.

@@ -27,16 +27,19 @@ from app.teaching import EXPLANATION, teaching_data
 from app.text import html_text, md
 from app.training import format_report
 from app.ui.scene import GOAL_COLOR, PALETTE, SceneView
+from app.ui.teaching_view import TeachingView
 
 #: How many stiffness ellipsoids are drawn along the predicted path.
 ELLIPSOIDS_ALONG_PATH = 10
-from app.ui.teaching_view import TeachingView
 
 _LEVEL_COLOR = {"info": "blue", "success": "green", "warning": "yellow", "error": "red"}
 _PUSH_DIRS = {
-    "+x (forward)": (1.0, 0.0, 0.0), "-x (back)": (-1.0, 0.0, 0.0),
-    "+y (left)": (0.0, 1.0, 0.0), "-y (right)": (0.0, -1.0, 0.0),
-    "+z (up)": (0.0, 0.0, 1.0), "-z (down)": (0.0, 0.0, -1.0),
+    "+x (forward)": (1.0, 0.0, 0.0),
+    "-x (back)": (-1.0, 0.0, 0.0),
+    "+y (left)": (0.0, 1.0, 0.0),
+    "-y (right)": (0.0, -1.0, 0.0),
+    "+z (up)": (0.0, 0.0, 1.0),
+    "-z (down)": (0.0, 0.0, -1.0),
 }
 
 #: What the Drag buttons choose: the handle that is shown (never both at once, so never on top
@@ -140,78 +143,117 @@ class AppUI:
         self.status_md = gui.add_html(_status_box("starting", "idle", ""))
         tabs = gui.add_tab_group()
         with tabs.add_tab("Play", viser.Icon.PLAYER_PLAY):
-            self.btn_play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, color="blue",
-                                           hint="Run the trained skill from the start below (space)")
-            self.btn_pause = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE,
-                                            hint="Hold the robot where it is; press again to resume (space)")
+            self.btn_play = gui.add_button(
+                "Play",
+                icon=viser.Icon.PLAYER_PLAY,
+                color="blue",
+                hint="Run the trained skill from the start below (space)",
+            )
+            self.btn_pause = gui.add_button(
+                "Pause", icon=viser.Icon.PLAYER_PAUSE, hint="Hold the robot where it is; press again to resume (space)"
+            )
             self.btn_stop = gui.add_button("Stop", icon=viser.Icon.PLAYER_STOP, hint="End the playback")
             self.start_dd = gui.add_dropdown("Start from", options=s.start_options(), initial_value=s.start_choice)
-            self.speed_dd = gui.add_dropdown("Speed", options=list(config.PLAYBACK_SPEEDS),
-                                             initial_value=s.speed_choice,
-                                             hint="How fast the robot moves along the learned path, also while it plays")
+            self.speed_dd = gui.add_dropdown(
+                "Speed",
+                options=list(config.PLAYBACK_SPEEDS),
+                initial_value=s.speed_choice,
+                hint="How fast the robot moves along the learned path, also while it plays",
+            )
             self.drag_buttons = gui.add_button_group("Drag", options=_DRAG_TARGETS)
             self.drag_md = gui.add_markdown("")
             with gui.add_folder("Goal"):
-                self.goal_dd = gui.add_dropdown("Goal preset", options=s.goal_preset_names(),
-                                                initial_value=DEMONSTRATED_GOAL)
+                self.goal_dd = gui.add_dropdown(
+                    "Goal preset", options=s.goal_preset_names(), initial_value=DEMONSTRATED_GOAL
+                )
                 low, high = config.WORKSPACE_LOW, config.WORKSPACE_HIGH
-                self.goal_pos = gui.add_vector3("Goal position (m)", initial_value=(0.0, 0.0, 0.0), step=0.005,
-                                                min=tuple(low), max=tuple(high),
-                                                hint="x forward, y left, z up, from the robot's base")
+                self.goal_pos = gui.add_vector3(
+                    "Goal position (m)",
+                    initial_value=(0.0, 0.0, 0.0),
+                    step=0.005,
+                    min=tuple(low),
+                    max=tuple(high),
+                    hint="x forward, y left, z up, from the robot's base",
+                )
                 r = config.GOAL_ANGLE
-                self.goal_rpy = gui.add_vector3("Goal roll, pitch, yaw (deg)", initial_value=(0.0, 0.0, 0.0),
-                                                step=r.step, min=(r.low,) * 3, max=(r.high,) * 3,
-                                                hint="Turns about the base's x, y and z axes, in that order")
+                self.goal_rpy = gui.add_vector3(
+                    "Goal roll, pitch, yaw (deg)",
+                    initial_value=(0.0, 0.0, 0.0),
+                    step=r.step,
+                    min=(r.low,) * 3,
+                    max=(r.high,) * 3,
+                    hint="Turns about the base's x, y and z axes, in that order",
+                )
                 self.btn_reset_goal = gui.add_button("Reset goal", hint="Back to the demonstrated goal")
             with gui.add_folder("Push", expand_by_default=False):
                 self.push_dir = gui.add_dropdown("Push direction", options=list(_PUSH_DIRS), initial_value="+y (left)")
                 r = config.PUSH_FORCE
-                self.push_n = gui.add_slider("Push force (N)", min=r.low, max=r.high, step=r.step,
-                                             initial_value=r.default)
+                self.push_n = gui.add_slider(
+                    "Push force (N)", min=r.low, max=r.high, step=r.step, initial_value=r.default
+                )
                 self.btn_push = gui.add_button("Push", icon=viser.Icon.HAND_FINGER, hint="Push the hand (P)")
             with gui.add_folder("Stiffness", expand_by_default=False):
                 self.cb_ellipsoids = gui.add_checkbox("Stiffness ellipsoids", initial_value=True)
                 self.legend_md = gui.add_markdown(STIFFNESS_LEGEND)
 
         with tabs.add_tab("Teach", viser.Icon.HAND_GRAB):
-            self.btn_record = gui.add_button("Record", icon=viser.Icon.PLAYER_RECORD, color="red",
-                                             hint="Start recording, then drag the handle at the hand (R)")
-            self.btn_stop_recording = gui.add_button("Stop recording", icon=viser.Icon.PLAYER_STOP,
-                                                     hint="End the recording and save it (R)")
-            self.btn_new_skill = gui.add_button("New skill", icon=viser.Icon.PLUS,
-                                                hint="Put the current demos aside (hidden) to teach another motion")
+            self.btn_record = gui.add_button(
+                "Record",
+                icon=viser.Icon.PLAYER_RECORD,
+                color="red",
+                hint="Start recording, then drag the handle at the hand (R)",
+            )
+            self.btn_stop_recording = gui.add_button(
+                "Stop recording", icon=viser.Icon.PLAYER_STOP, hint="End the recording and save it (R)"
+            )
+            self.btn_new_skill = gui.add_button(
+                "New skill", icon=viser.Icon.PLUS, hint="Put the current demos aside (hidden) to teach another motion"
+            )
             self.demos_md = gui.add_markdown("")
             self.demo_dd = gui.add_dropdown("Demo", options=["(none)"], initial_value="(none)")
             self.demo_name = gui.add_text("Demo name", initial_value="")
             self.btn_rename = gui.add_button("Rename")
             self.btn_hide = gui.add_button("Hide / show")
-            self.btn_delete = gui.add_button("Delete", color="red", hint="Its file goes to trash/; Undo delete brings it back")
+            self.btn_delete = gui.add_button(
+                "Delete", color="red", hint="Its file goes to trash/; Undo delete brings it back"
+            )
             self.btn_undo = gui.add_button("Undo delete", icon=viser.Icon.ARROW_BACK_UP, visible=False)
-            self.btn_save_again = gui.add_button("Save again", icon=viser.Icon.DEVICE_FLOPPY, visible=False,
-                                                 hint="Write the demos that could not be saved")
-            self.upload = gui.add_upload_button("Import demos", icon=viser.Icon.UPLOAD, mime_type="*/*",
-                                                hint="A demo (.json or .npz) or a bundle exported here")
+            self.btn_save_again = gui.add_button(
+                "Save again",
+                icon=viser.Icon.DEVICE_FLOPPY,
+                visible=False,
+                hint="Write the demos that could not be saved",
+            )
+            self.upload = gui.add_upload_button(
+                "Import demos",
+                icon=viser.Icon.UPLOAD,
+                mime_type="*/*",
+                hint="A demo (.json or .npz) or a bundle exported here",
+            )
             self.btn_export = gui.add_button("Export demos", icon=viser.Icon.DOWNLOAD)
 
         with tabs.add_tab("Train", viser.Icon.BRAIN):
             r = config.GAUSSIANS
-            self.sl_k = gui.add_slider("Gaussians", min=r.low, max=r.high, step=r.step,
-                                       initial_value=s.train_params["n_components"])
+            self.sl_k = gui.add_slider(
+                "Gaussians", min=r.low, max=r.high, step=r.step, initial_value=s.train_params["n_components"]
+            )
             r = config.GAIN
-            self.num_gain = gui.add_number("Gain k (1/s, 0 = auto)", initial_value=r.default, min=r.low, max=r.high,
-                                           step=r.step)
+            self.num_gain = gui.add_number(
+                "Gain k (1/s, 0 = auto)", initial_value=r.default, min=r.low, max=r.high, step=r.step
+            )
             r = config.GOAL_STIFFNESS
-            self.sl_kp = gui.add_slider("Goal stiffness (N/m)", min=r.low, max=r.high, step=r.step,
-                                        initial_value=s.train_params["k_p_goal"])
+            self.sl_kp = gui.add_slider(
+                "Goal stiffness (N/m)", min=r.low, max=r.high, step=r.step, initial_value=s.train_params["k_p_goal"]
+            )
             self.cb_autoplay = gui.add_checkbox("Play after training", initial_value=s.auto_play)
-            self.btn_train = gui.add_button("Train", icon=viser.Icon.BRAIN, color="green",
-                                            hint="Learn a skill from the visible demos")
+            self.btn_train = gui.add_button(
+                "Train", icon=viser.Icon.BRAIN, color="green", hint="Learn a skill from the visible demos"
+            )
             self.progress = gui.add_progress_bar(0.0, visible=False)
             self.report_md = gui.add_markdown("*No skill trained yet.*")
             with gui.add_folder("Saved skills", expand_by_default=False):
                 self.skill_dd = gui.add_dropdown("Skill", options=["(none)"], initial_value="(none)")
-                self.skill_name = gui.add_text("Skill name", initial_value="",
-                                               hint="The name for Save as and Rename")
+                self.skill_name = gui.add_text("Skill name", initial_value="", hint="The name for Save as and Rename")
                 self.skill_buttons = gui.add_button_group("Action", options=self._SKILL_ACTIONS)
 
         with tabs.add_tab("Plots", viser.Icon.CHART_LINE):
@@ -226,10 +268,10 @@ class AppUI:
             self.log_md = gui.add_markdown("")
         with gui.add_folder("Keys and view", expand_by_default=False):
             gui.add_markdown(_shortcuts_markdown())
-            self.btn_reset_view = gui.add_button("Reset view", icon=viser.Icon.FOCUS_CENTERED,
-                                                 hint="Back to the initial camera (V)")
-        self._commands = {label: gui.add_command(label, description=text, hotkey=key)
-                          for key, label, text in SHORTCUTS}
+            self.btn_reset_view = gui.add_button(
+                "Reset view", icon=viser.Icon.FOCUS_CENTERED, hint="Back to the initial camera (V)"
+            )
+        self._commands = {label: gui.add_command(label, description=text, hotkey=key) for key, label, text in SHORTCUTS}
 
         self._wire_gui()
 
@@ -249,23 +291,54 @@ class AppUI:
         x_c, y_c, z_c = "#d62728", "#2ca02c", "#1f77b4"
         self.plot_p = gui.add_uplot(
             (t,) * 7,
-            ({"label": "t (s)"}, actual("x", x_c), actual("y", y_c), actual("z", z_c),
-             desired("x desired", x_c), desired("y desired", y_c), desired("z desired", z_c)),
-            title="Hand position (m): solid actual, dashed desired", aspect=1.6, scales=seconds, axes=axes)
+            (
+                {"label": "t (s)"},
+                actual("x", x_c),
+                actual("y", y_c),
+                actual("z", z_c),
+                desired("x desired", x_c),
+                desired("y desired", y_c),
+                desired("z desired", z_c),
+            ),
+            title="Hand position (m): solid actual, dashed desired",
+            aspect=1.6,
+            scales=seconds,
+            axes=axes,
+        )
         self.plot_q = gui.add_uplot(
             (t,) * 5,
             ({"label": "t (s)"}, actual("w", "#444444"), actual("x", x_c), actual("y", y_c), actual("z", z_c)),
-            title="Hand orientation (unit quaternion)", aspect=1.6, scales=seconds, axes=axes)
+            title="Hand orientation (unit quaternion)",
+            aspect=1.6,
+            scales=seconds,
+            axes=axes,
+        )
         self.plot_k = gui.add_uplot(
             (t,) * 4,
-            ({"label": "t (s)"}, actual("stiffest", "#9467bd"), actual("middle", "#8c564b"),
-             actual("softest", "#e377c2")),
-            title="Stiffness along its axes (N/m)", aspect=1.6, scales=seconds, axes=axes)
+            (
+                {"label": "t (s)"},
+                actual("stiffest", "#9467bd"),
+                actual("middle", "#8c564b"),
+                actual("softest", "#e377c2"),
+            ),
+            title="Stiffness along its axes (N/m)",
+            aspect=1.6,
+            scales=seconds,
+            axes=axes,
+        )
         self.plot_events = gui.add_uplot(
             (t,) * 4,
-            ({"label": "t (s)"}, actual("tracking error (mm)", "#444444"), actual("push (N)", "#ff2828"),
-             actual("goal moved (cm)", "#e6b400")),
-            title="Tracking error, pushes and goal changes", aspect=1.6, scales=seconds, axes=axes)
+            (
+                {"label": "t (s)"},
+                actual("tracking error (mm)", "#444444"),
+                actual("push (N)", "#ff2828"),
+                actual("goal moved (cm)", "#e6b400"),
+            ),
+            title="Tracking error, pushes and goal changes",
+            aspect=1.6,
+            scales=seconds,
+            axes=axes,
+        )
 
     def _tell(self, event: Any, notice: Notice | None) -> None:
         """Show a notice: the status line for everyone, a toast for the tab that acted if bad."""
@@ -274,8 +347,9 @@ class AppUI:
         client = getattr(event, "client", None)
         if client is not None and notice.level in ("warning", "error"):
             try:
-                client.add_notification(notice.level.capitalize(), notice.text, auto_close_seconds=8.0,
-                                        color=_LEVEL_COLOR[notice.level])
+                client.add_notification(
+                    notice.level.capitalize(), notice.text, auto_close_seconds=8.0, color=_LEVEL_COLOR[notice.level]
+                )
             except Exception:  # noqa: BLE001 - a closed tab
                 pass
 
@@ -295,9 +369,17 @@ class AppUI:
 
     def _labels(self, demos: list[Any]) -> dict[str, str]:
         """A unique dropdown label for each demo, label -> uid."""
-        return self._unique_labels([
-            (d.name + (" (not saved)" if d.uid in self.session.unsaved else "") + (" (hidden)" if d.hidden else ""),
-             d.uid) for d in demos])
+        return self._unique_labels(
+            [
+                (
+                    d.name
+                    + (" (not saved)" if d.uid in self.session.unsaved else "")
+                    + (" (hidden)" if d.hidden else ""),
+                    d.uid,
+                )
+                for d in demos
+            ]
+        )
 
     def _skill_labels(self, records: list[Any], active_uid: str | None) -> dict[str, str]:
         """A unique dropdown label for each saved skill, label -> uid."""
@@ -341,6 +423,7 @@ class AppUI:
         A bad value is shown as a warning; anything else as an error, with the traceback on the
         server's console.
         """
+
         def decorate(fn: Callable[[Any], None]) -> Any:
             @functools.wraps(fn)
             def safe(event: Any) -> None:
@@ -350,8 +433,12 @@ class AppUI:
                     self._tell(event, self.session.notify("warning", str(exc)))
                 except Exception as exc:  # noqa: BLE001 - a GUI callback must never raise into viser
                     traceback.print_exc()
-                    self._tell(event, self.session.notify("error", f"Something went wrong: {type(exc).__name__}: {exc}"))
+                    self._tell(
+                        event, self.session.notify("error", f"Something went wrong: {type(exc).__name__}: {exc}")
+                    )
+
             return register(safe)
+
         return decorate
 
     def _wire_gui(self) -> None:
@@ -513,6 +600,7 @@ class AppUI:
 
     def _guarded_command(self, action: Callable[[], Notice | None]) -> Callable[[Any], None]:
         """A command palette callback that runs ``action`` and shows its notice, never raising."""
+
         def run(event: Any) -> None:
             try:
                 self._tell(event, action())
@@ -521,6 +609,7 @@ class AppUI:
             except Exception as exc:  # noqa: BLE001 - a callback must never raise into viser
                 traceback.print_exc()
                 self._tell(event, self.session.notify("error", f"Something went wrong: {type(exc).__name__}: {exc}"))
+
         return run
 
     def shortcut_action(self, key: str) -> Callable[[], Notice | None]:
@@ -598,14 +687,18 @@ class AppUI:
         self.hand_handle.visible = hand
         self.goal_handle.visible = goal
         what = "the goal (yellow ball)" if goal else "the hand" if hand else "nothing (the robot is busy)"
-        self.drag_md.content = (f"You drag **{what}**: its ball moves freely (turn the view to go in depth), "
-                                "its arrows along one axis, its rings turn it.")
+        self.drag_md.content = (
+            f"You drag **{what}**: its ball moves freely (turn the view to go in depth), "
+            "its arrows along one axis, its rings turn it."
+        )
 
     def goal_from_fields(self) -> Notice | None:
         """Set the goal from the position and roll-pitch-yaw fields."""
         p = config.check_point(self.goal_pos.value, "The goal position")
-        rpy = [config.GOAL_ANGLE.check(v, f"The goal {axis} angle") for v, axis in zip(self.goal_rpy.value,
-                                                                                      ("roll", "pitch", "yaw"))]
+        rpy = [
+            config.GOAL_ANGLE.check(v, f"The goal {axis} angle")
+            for v, axis in zip(self.goal_rpy.value, ("roll", "pitch", "yaw"))
+        ]
         if self.session.skill is None:
             return self.session.notify("info", "Train a skill first: the goal is where a skill ends")
         notice = self.session.set_goal(p, rpy_deg_to_quat(np.array(rpy)))
@@ -629,19 +722,29 @@ class AppUI:
         s = self.session
         sc = self.server.scene
         p, q = s.hand_pose()
-        self.hand_handle = sc.add_transform_controls("/hand_handle", scale=0.2, line_width=4.0,
-                                                     position=p, wxyz=q, depth_test=False, opacity=0.9)
+        self.hand_handle = sc.add_transform_controls(
+            "/hand_handle", scale=0.2, line_width=4.0, position=p, wxyz=q, depth_test=False, opacity=0.9
+        )
         gp, gq = (s.goal_p, s.goal_q) if s.goal_p is not None else self._default_goal()
         # Large arrows and rings: grabbed at the first try on a projector.
-        self.goal_handle = sc.add_transform_controls("/goal_handle", scale=0.22, line_width=5.0,
-                                                     position=gp, wxyz=gq, depth_test=False, opacity=1.0,
-                                                     visible=False)
+        self.goal_handle = sc.add_transform_controls(
+            "/goal_handle",
+            scale=0.22,
+            line_width=5.0,
+            position=gp,
+            wxyz=gq,
+            depth_test=False,
+            opacity=1.0,
+            visible=False,
+        )
         # Balls at the handles' centres: dragged, they move freely in the plane facing the camera
         # (the gizmo's arrows move along one axis, its rings turn).
-        self.hand_grab = sc.add_icosphere("/hand_handle/grab", radius=0.03, color=(255, 60, 200), opacity=0.5,
-                                          cast_shadow=False, receive_shadow=False)
-        self.goal_grab = sc.add_icosphere("/goal_handle/grab", radius=0.032, color=GOAL_COLOR, opacity=0.6,
-                                          cast_shadow=False, receive_shadow=False)
+        self.hand_grab = sc.add_icosphere(
+            "/hand_handle/grab", radius=0.03, color=(255, 60, 200), opacity=0.5, cast_shadow=False, receive_shadow=False
+        )
+        self.goal_grab = sc.add_icosphere(
+            "/goal_handle/grab", radius=0.032, color=GOAL_COLOR, opacity=0.6, cast_shadow=False, receive_shadow=False
+        )
         self._show_handles()
 
         g = self._guarded
@@ -708,8 +811,9 @@ class AppUI:
         s = self.session
         with self.server.atomic():
             self.scene.update_robot(fr.joint_config, fr.ee_p, fr.ee_q)
-            self.scene.update_hand_ellipsoid(fr.ee_p, fr.K_p if self.cb_ellipsoids.value else None,
-                                             s.train_params["k_p_goal"])
+            self.scene.update_hand_ellipsoid(
+                fr.ee_p, fr.K_p if self.cb_ellipsoids.value else None, s.train_params["k_p_goal"]
+            )
             self.scene.update_push(fr.ee_p, fr.push_force)
             if fr.mode != self._shown_mode:
                 # Play drags the goal; Record drags the hand.
@@ -754,7 +858,8 @@ class AppUI:
                 self.progress.value = 100.0 * progress
             mode = s.mode + (" (paused)" if s.paused else "")
             extra = (f" — {activity}" if activity else "") + (
-                f" · scene {fps:.0f} Hz, simulation {rt:.2f}x real time, t = {fr.sim_time:.1f} s")
+                f" · scene {fps:.0f} Hz, simulation {rt:.2f}x real time, t = {fr.sim_time:.1f} s"
+            )
             self.status_md.content = _status_box(s.status, mode, extra)
             pause_label = "Resume" if s.paused else "Pause"
             if self.btn_pause.label != pause_label:
@@ -764,7 +869,8 @@ class AppUI:
             marks = {"info": "ℹ️", "success": "✅", "warning": "⚠️", "error": "❌"}
             self.log_md.content = "\n\n".join(
                 f"{marks[n.level]} {time.strftime('%H:%M:%S', time.localtime(n.wall_time))} {md(n.text)}"
-                for n in reversed(last))
+                for n in reversed(last)
+            )
             self.legend_md.content = STIFFNESS_LEGEND.format(numbers=self._stiffness_numbers(fr))
             # live paths
             self.scene.draw_path("recording", fr.recording_path, (255, 60, 60))
@@ -854,9 +960,13 @@ class AppUI:
         s = self.session
         with s.lock:
             skill = s.skill
-            key = (id(skill), None if s.goal_p is None else tuple(np.round(s.goal_p, 4)),
-                   None if s.goal_q is None else tuple(np.round(s.goal_q, 4)), s.start_choice,
-                   bool(self.cb_ellipsoids.value))
+            key = (
+                id(skill),
+                None if s.goal_p is None else tuple(np.round(s.goal_p, 4)),
+                None if s.goal_q is None else tuple(np.round(s.goal_q, 4)),
+                s.start_choice,
+                bool(self.cb_ellipsoids.value),
+            )
             start = s.start_pose(s.start_choice) if skill is not None else None
         k_ref = s.train_params["k_p_goal"]
         if skill is None:
@@ -909,8 +1019,9 @@ class AppUI:
             self.teach_md.content = "*The trained skill does not expose its SDS-RM models.*"
             return
         self.teaching.show(data, int(s.train_params["n_components"]), self._skill_demo_colors())
-        self.teach_md.content = EXPLANATION.format(part=part, unit=data.unit, gain=data.gain,
-                                                   k=int(s.train_params["n_components"]))
+        self.teach_md.content = EXPLANATION.format(
+            part=part, unit=data.unit, gain=data.gain, k=int(s.train_params["n_components"])
+        )
 
     def _skill_demo_colors(self) -> list[tuple[int, int, int]] | None:
         """The demo list's colour of each demo the skill in memory was trained on, in order."""

@@ -14,12 +14,20 @@ import trimesh
 import viser
 from viser.extras import ViserUrdf
 
-from sdsrm.manifolds import quat_from_matrix, quat_multiply, quat_to_matrix
 from app.storage import Demo
+from sdsrm.manifolds import quat_from_matrix, quat_multiply, quat_to_matrix
 
 #: Demo colours (RGB), cycled.
-PALETTE = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
-           (227, 119, 194), (23, 190, 207)]
+PALETTE = [
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (23, 190, 207),
+]
 
 _SPHERE = trimesh.creation.icosphere(subdivisions=2)
 
@@ -30,7 +38,9 @@ ELLIPSOID_RADIUS = 0.03
 GOAL_COLOR = (255, 200, 0)
 
 
-def ellipsoid_transforms(K: np.ndarray, *, radius: float = 0.035, k_ref: float = 1000.0, min_radius: float = 0.004) -> tuple[np.ndarray, np.ndarray]:
+def ellipsoid_transforms(
+    K: np.ndarray, *, radius: float = 0.035, k_ref: float = 1000.0, min_radius: float = 0.004
+) -> tuple[np.ndarray, np.ndarray]:
     """Orientation and semi-axes of stiffness ellipsoids.
 
     Parameters
@@ -56,7 +66,9 @@ def ellipsoid_transforms(K: np.ndarray, *, radius: float = 0.035, k_ref: float =
     return wxyz, scales
 
 
-def _pose_apply(p: np.ndarray, q: np.ndarray, local_p: np.ndarray, local_q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _pose_apply(
+    p: np.ndarray, q: np.ndarray, local_p: np.ndarray, local_q: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     return p + quat_to_matrix(q) @ local_p, quat_multiply(q, local_q)
 
 
@@ -110,7 +122,9 @@ class RobotPoser:
         values = dict(zip(self._names, np.asarray(config, float)))
         for joint, frame, pos, rot, axis in self._items:
             if joint.mimic is not None:
-                q = values.get(joint.mimic.joint, 0.0) * float(joint.mimic.multiplier or 1.0) + float(joint.mimic.offset or 0.0)
+                q = values.get(joint.mimic.joint, 0.0) * float(joint.mimic.multiplier or 1.0) + float(
+                    joint.mimic.offset or 0.0
+                )
             else:
                 q = values.get(joint.name, 0.0)
             if joint.type in ("revolute", "continuous"):
@@ -144,20 +158,48 @@ class SceneView:
             self._add_object(obj)
         self.hand_frame = sc.add_frame("/hand_frame", axes_length=0.06, axes_radius=0.003, origin_radius=0.006)
         self.hand_ellipsoid = sc.add_icosphere(
-            "/hand_ellipsoid", radius=1.0, color=(255, 60, 200), opacity=0.45, subdivisions=2,
-            scale=(0.03, 0.03, 0.03), cast_shadow=False, receive_shadow=False, visible=False,
+            "/hand_ellipsoid",
+            radius=1.0,
+            color=(255, 60, 200),
+            opacity=0.45,
+            subdivisions=2,
+            scale=(0.03, 0.03, 0.03),
+            cast_shadow=False,
+            receive_shadow=False,
+            visible=False,
         )
-        self.push_arrow = sc.add_arrows("/push_arrow", np.zeros((1, 2, 3)), (255, 40, 40), shaft_radius=0.008,
-                                        head_radius=0.02, head_length=0.04, visible=False)
-        self.goal_frame = sc.add_frame("/goal_tangent", axes_length=0.09, axes_radius=0.004,
-                                       origin_radius=0.012, origin_color=GOAL_COLOR, visible=False)
-        self.goal_ball = sc.add_icosphere("/goal_tangent/ball", radius=0.022, color=GOAL_COLOR, opacity=0.85,
-                                          cast_shadow=False, receive_shadow=False)
+        self.push_arrow = sc.add_arrows(
+            "/push_arrow",
+            np.zeros((1, 2, 3)),
+            (255, 40, 40),
+            shaft_radius=0.008,
+            head_radius=0.02,
+            head_length=0.04,
+            visible=False,
+        )
+        self.goal_frame = sc.add_frame(
+            "/goal_tangent",
+            axes_length=0.09,
+            axes_radius=0.004,
+            origin_radius=0.012,
+            origin_color=GOAL_COLOR,
+            visible=False,
+        )
+        self.goal_ball = sc.add_icosphere(
+            "/goal_tangent/ball", radius=0.022, color=GOAL_COLOR, opacity=0.85, cast_shadow=False, receive_shadow=False
+        )
         self.goal_label = sc.add_label("/goal_tangent/label", "GOAL", position=(0.0, 0.0, 0.06))
-        self.learned_goal_frame = sc.add_frame("/learned_goal", axes_length=0.05, axes_radius=0.002,
-                                               origin_radius=0.006, origin_color=(160, 160, 160), visible=False)
-        self.goal_link = sc.add_line_segments("/goal_shift", np.zeros((1, 2, 3)), GOAL_COLOR,
-                                              thickness=2.0, thickness_units="screen", visible=False)
+        self.learned_goal_frame = sc.add_frame(
+            "/learned_goal",
+            axes_length=0.05,
+            axes_radius=0.002,
+            origin_radius=0.006,
+            origin_color=(160, 160, 160),
+            visible=False,
+        )
+        self.goal_link = sc.add_line_segments(
+            "/goal_shift", np.zeros((1, 2, 3)), GOAL_COLOR, thickness=2.0, thickness_units="screen", visible=False
+        )
         self._demo_nodes: list[Any] = []
         self._path_nodes: dict[str, Any] = {}
         self.ellipsoids: Any = None
@@ -170,14 +212,29 @@ class SceneView:
         opacity = float(obj.rgba[3]) if obj.rgba[3] < 1.0 else None
         name = f"/stack/{obj.name}"
         if obj.kind == "box":
-            h = sc.add_box(name, color=color, dimensions=obj.full_size, wxyz=obj.quat, position=obj.pos, opacity=opacity)
+            h = sc.add_box(
+                name, color=color, dimensions=obj.full_size, wxyz=obj.quat, position=obj.pos, opacity=opacity
+            )
         elif obj.kind == "cylinder":
-            h = sc.add_cylinder(name, radius=obj.size[0], height=2 * obj.size[1], color=color, wxyz=obj.quat,
-                                position=obj.pos, opacity=opacity)
+            h = sc.add_cylinder(
+                name,
+                radius=obj.size[0],
+                height=2 * obj.size[1],
+                color=color,
+                wxyz=obj.quat,
+                position=obj.pos,
+                opacity=opacity,
+            )
         else:  # plane: a thin box
             sx, sy = obj.full_size
-            h = sc.add_box(name, color=color, dimensions=(sx, sy, 0.002), wxyz=obj.quat,
-                           position=np.asarray(obj.pos) - [0, 0, 0.001], opacity=opacity)
+            h = sc.add_box(
+                name,
+                color=color,
+                dimensions=(sx, sy, 0.002),
+                wxyz=obj.quat,
+                position=np.asarray(obj.pos) - [0, 0, 0.001],
+                opacity=opacity,
+            )
         if obj.parent != "world":
             self._attached.append((h, obj))
 
@@ -223,15 +280,19 @@ class SceneView:
         for i, d in enumerate(demos):
             c = colors.get(d.uid, PALETTE[i % len(PALETTE)])
             base = f"/demos/{d.uid or i}"
-            self._demo_nodes.append(sc.add_line_segments(f"{base}/line", polyline_segments(d.p), c,
-                                                         thickness=3.0, thickness_units="screen"))
+            self._demo_nodes.append(
+                sc.add_line_segments(f"{base}/line", polyline_segments(d.p), c, thickness=3.0, thickness_units="screen")
+            )
             idx = np.unique(np.linspace(0, d.n_samples - 1, 9).round().astype(int))
-            self._demo_nodes.append(sc.add_batched_axes(f"{base}/frames", d.q[idx], d.p[idx],
-                                                        axes_length=0.035, axes_radius=0.0018))
+            self._demo_nodes.append(
+                sc.add_batched_axes(f"{base}/frames", d.q[idx], d.p[idx], axes_length=0.035, axes_radius=0.0018)
+            )
             self._demo_nodes.append(sc.add_icosphere(f"{base}/start", radius=0.012, color=c, position=d.p[0]))
             self._demo_nodes.append(sc.add_label(f"{base}/label", d.name, position=d.p[0] + [0, 0, 0.03]))
 
-    def draw_path(self, key: str, points: np.ndarray | None, color: tuple[int, int, int], *, thickness: float = 3.0) -> None:
+    def draw_path(
+        self, key: str, points: np.ndarray | None, color: tuple[int, int, int], *, thickness: float = 3.0
+    ) -> None:
         """A named polyline (desired path, executed path, predicted path, live recording)."""
         node = self._path_nodes.get(key)
         if points is None or len(points) < 2:
@@ -241,7 +302,8 @@ class SceneView:
         segs = polyline_segments(points)
         if node is None:
             self._path_nodes[key] = self.server.scene.add_line_segments(
-                f"/paths/{key}", segs, color, thickness=thickness, thickness_units="screen")
+                f"/paths/{key}", segs, color, thickness=thickness, thickness_units="screen"
+            )
         else:
             node.points = segs
             node.visible = True
@@ -256,12 +318,22 @@ class SceneView:
         if self.ellipsoids is not None:
             self.ellipsoids.remove()
         self.ellipsoids = self.server.scene.add_batched_meshes_simple(
-            "/ellipsoids", _SPHERE.vertices, _SPHERE.faces, wxyz, np.asarray(positions, float),
-            batched_scales=scales, batched_colors=(255, 140, 0), opacity=0.35, cast_shadow=False,
-            receive_shadow=False, lod="off",
+            "/ellipsoids",
+            _SPHERE.vertices,
+            _SPHERE.faces,
+            wxyz,
+            np.asarray(positions, float),
+            batched_scales=scales,
+            batched_colors=(255, 140, 0),
+            opacity=0.35,
+            cast_shadow=False,
+            receive_shadow=False,
+            lod="off",
         )
 
-    def draw_goal(self, goal: tuple[np.ndarray, np.ndarray] | None, learned: tuple[np.ndarray, np.ndarray] | None) -> None:
+    def draw_goal(
+        self, goal: tuple[np.ndarray, np.ndarray] | None, learned: tuple[np.ndarray, np.ndarray] | None
+    ) -> None:
         """The goal's tangent-space frame and, after a switch, the demonstrated goal."""
         if goal is None:
             self.goal_frame.visible = False
@@ -270,7 +342,10 @@ class SceneView:
             return
         self.goal_frame.position, self.goal_frame.wxyz = goal[0], goal[1]
         self.goal_frame.visible = True
-        moved = learned is not None and np.linalg.norm(goal[0] - learned[0]) + abs(1 - abs(np.dot(goal[1], learned[1]))) > 1e-4
+        moved = (
+            learned is not None
+            and np.linalg.norm(goal[0] - learned[0]) + abs(1 - abs(np.dot(goal[1], learned[1]))) > 1e-4
+        )
         self.learned_goal_frame.visible = bool(moved)
         self.goal_link.visible = bool(moved)
         if moved:

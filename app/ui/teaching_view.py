@@ -31,8 +31,12 @@ class TeachingView:
         self._nodes: list[Any] = []
         self.data: TeachingData | None = None
         self.factor = 1.0
-        self.state_dot = server.scene.add_icosphere("/teaching/state", radius=0.012, color=(255, 255, 255), visible=False)
-        self.base_dot = server.scene.add_icosphere("/teaching/base_state", radius=0.010, color=(150, 150, 150), visible=False)
+        self.state_dot = server.scene.add_icosphere(
+            "/teaching/state", radius=0.012, color=(255, 255, 255), visible=False
+        )
+        self.base_dot = server.scene.add_icosphere(
+            "/teaching/base_state", radius=0.010, color=(150, 150, 150), visible=False
+        )
         self.visible = True
         self.show_empty("Train a skill to see its tangent space here")
 
@@ -55,8 +59,9 @@ class TeachingView:
         # Not the goal's yellow: this is the origin of a chart, drawn away from the robot.
         self._nodes.append(sc.add_icosphere("/teaching/origin", radius=0.012, color=(40, 40, 40)))
         self._nodes.append(sc.add_label("/teaching/title", title, position=(0.0, 0.0, L + 0.09)))
-        self._nodes.append(sc.add_label("/teaching/origin_label", "origin: where the skill ends",
-                                        position=(0.02, 0.0, -0.04)))
+        self._nodes.append(
+            sc.add_label("/teaching/origin_label", "origin: where the skill ends", position=(0.02, 0.0, -0.04))
+        )
 
     def show_empty(self, text: str) -> None:
         """Only the axes and a note."""
@@ -66,8 +71,7 @@ class TeachingView:
         self.state_dot.visible = False
         self.base_dot.visible = False
 
-    def show(self, data: TeachingData, n_components: int,
-             colors: list[tuple[int, int, int]] | None = None) -> None:
+    def show(self, data: TeachingData, n_components: int, colors: list[tuple[int, int, int]] | None = None) -> None:
         """Draw one chart's demos, base trajectories and learned map.
 
         ``colors`` gives each demo's colour (the demo list's); default the palette in order.
@@ -87,15 +91,34 @@ class TeachingView:
         self._axes(title, names)
         for i, (b, a, m) in enumerate(zip(data.demos, data.base, data.mapped)):
             c = colors[i] if colors is not None and i < len(colors) else PALETTE[i % len(PALETTE)]
-            self._nodes.append(sc.add_line_segments(f"/teaching/demo{i}", polyline_segments(f * b), c,
-                                                    thickness=3.0, thickness_units="screen"))
-            self._nodes.append(sc.add_line_segments(f"/teaching/base{i}", polyline_segments(f * a), (150, 150, 150),
-                                                    thickness=2.5, thickness_units="screen"))
-            self._nodes.append(sc.add_line_segments(f"/teaching/mapped{i}", polyline_segments(f * m)[::2], (255, 255, 255),
-                                                    thickness=1.5, thickness_units="screen"))
+            self._nodes.append(
+                sc.add_line_segments(
+                    f"/teaching/demo{i}", polyline_segments(f * b), c, thickness=3.0, thickness_units="screen"
+                )
+            )
+            self._nodes.append(
+                sc.add_line_segments(
+                    f"/teaching/base{i}",
+                    polyline_segments(f * a),
+                    (150, 150, 150),
+                    thickness=2.5,
+                    thickness_units="screen",
+                )
+            )
+            self._nodes.append(
+                sc.add_line_segments(
+                    f"/teaching/mapped{i}",
+                    polyline_segments(f * m)[::2],
+                    (255, 255, 255),
+                    thickness=1.5,
+                    thickness_units="screen",
+                )
+            )
             idx = np.unique(np.linspace(0, len(a) - 1, 12).round().astype(int))
             links = np.stack([f * a[idx], f * m[idx]], axis=1)
-            self._nodes.append(sc.add_line_segments(f"/teaching/map{i}", links, c, thickness=1.0, thickness_units="screen"))
+            self._nodes.append(
+                sc.add_line_segments(f"/teaching/map{i}", links, c, thickness=1.0, thickness_units="screen")
+            )
             self._nodes.append(sc.add_icosphere(f"/teaching/start{i}", radius=0.008, color=c, position=f * b[0]))
 
     def update_state(self, x: np.ndarray | None) -> None:

@@ -147,7 +147,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("rlasa", help="Riemannian LASA benchmark (Table 3, Fig. 6)")
     p.add_argument("--manifold", choices=sorted(RLASA_MANIFOLDS), default="both")
     p.add_argument("--motions", nargs="+", metavar="NAME", help="LASA motions (default: the 26 of the paper)")
-    p.add_argument("--methods", nargs="+", metavar="NAME", help=f"methods (default: all that apply): {', '.join(METHODS)}")
+    p.add_argument(
+        "--methods", nargs="+", metavar="NAME", help=f"methods (default: all that apply): {', '.join(METHODS)}"
+    )
     p.add_argument("--json", metavar="FILE", help="write the summary as JSON")
     p.add_argument("--markdown", metavar="FILE", help="write the table as a Markdown section (e.g. docs/results.md)")
     p.add_argument(
@@ -167,7 +169,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="extra keyword arguments of any method, e.g. DS+Normalize:rollout=stateless FDM:n_kernels=100",
     )
     p.add_argument(
-        "--n-perturbed", type=int, default=10, help="perturbed starts per motion for the second protocol (default 10; 0: none)"
+        "--n-perturbed",
+        type=int,
+        default=10,
+        help="perturbed starts per motion for the second protocol (default 10; 0: none)",
     )
     p.add_argument(
         "--perturb-distance",
@@ -319,13 +324,16 @@ def cmd_rlasa(args: argparse.Namespace) -> int:
         path = Path(args.markdown)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(
-            _MD_HEADER + format_markdown(
+            _MD_HEADER
+            + format_markdown(
                 results,
                 notes,
                 command=_command_line(args.argv),
                 machine=f"{machine_start} at the start, {_load()} at the end",
                 tt_repeat=args.tt_repeat,
-                settings=sdsrm_settings(n_components=args.n_components, seed=args.seed, **method_kwargs.get("SDS-RM", {})),
+                settings=sdsrm_settings(
+                    n_components=args.n_components, seed=args.seed, **method_kwargs.get("SDS-RM", {})
+                ),
                 **protocol,
             )
         )
@@ -392,7 +400,9 @@ def cmd_efficiency(args: argparse.Namespace) -> int:
         scale = 100.0 if args.manifold == "spd" else 1.0
         for name, by in res.items():
             panels = [(mo, np.zeros(0), r.sub, r.full, r.repro_full) for mo, r in by.items()]
-            out = plot_efficiency(panels, Path(args.plots) / f"efficiency_{args.manifold}_{_safe(name)}.png", scale=scale)
+            out = plot_efficiency(
+                panels, Path(args.plots) / f"efficiency_{args.manifold}_{_safe(name)}.png", scale=scale
+            )
             print(f"wrote {out}")
     return 0
 
@@ -412,7 +422,10 @@ def cmd_s2(args: argparse.Namespace) -> int:
     print(format_sphere(data, res))
     if args.markdown:
         _append_markdown(
-            args.markdown, "## Goal vs fixed tangent space on S^2 (paper, Section 5.4)", args.argv, format_sphere(data, res)
+            args.markdown,
+            "## Goal vs fixed tangent space on S^2 (paper, Section 5.4)",
+            args.argv,
+            format_sphere(data, res),
         )
     if args.json:
         path = Path(args.json)
@@ -456,8 +469,12 @@ def cmd_rollouts(args: argparse.Namespace) -> int:
     print(f"sdsrm-bench rollouts on {machine_description()}")
     sys.stdout.flush()
     res = run_rollouts(
-        RLASA_MANIFOLDS[args.manifold], motions, n_components=args.n_components, seed=args.seed,
-        progress=not args.no_progress, n_jobs=args.jobs,
+        RLASA_MANIFOLDS[args.manifold],
+        motions,
+        n_components=args.n_components,
+        seed=args.seed,
+        progress=not args.no_progress,
+        n_jobs=args.jobs,
     )
     text = format_rollouts(res)
     print(text)

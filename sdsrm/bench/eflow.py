@@ -188,7 +188,8 @@ def train_flow(
         losses.append(float(loss.detach()))
         if progress and ((it + 1) % every == 0 or it + 1 == config.n_iter):
             out.write(
-                f"{label}: iteration {it + 1}/{config.n_iter}, loss {losses[-1]:.4g}, {time.perf_counter() - t0:.1f} s\n"
+                f"{label}: iteration {it + 1}/{config.n_iter}, loss {losses[-1]:.4g}, "
+                f"{time.perf_counter() - t0:.1f} s\n"
             )
             out.flush()
     return flow, losses

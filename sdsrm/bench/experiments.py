@@ -105,9 +105,7 @@ def format_efficiency(results: dict[str, dict[str, EfficiencyResult]], manifold:
         a = np.array([e for r in by_motion.values() for e in r.rmse_sub])
         b = np.array([e for r in by_motion.values() for e in r.rmse_full])
         tt = np.median([r.tt for r in by_motion.values()])
-        lines.append(
-            f"{name:<14} {a.mean():>9.4f}±{a.std():.4f} {b.mean():>10.4f}±{b.std():.4f} {tt:8.4f}"
-        )
+        lines.append(f"{name:<14} {a.mean():>9.4f}±{a.std():.4f} {b.mean():>10.4f}±{b.std():.4f} {tt:8.4f}")
     return "\n".join(lines)
 
 
@@ -239,8 +237,16 @@ def run_rollouts(
         for man in manifolds:
             names = list(ROLLOUT_METHODS[man])
             results, _ = run_rlasa(
-                [man], motions, names, n_components=n_components, seed=seed, long_factor=long_factor,
-                progress=progress, method_kwargs={n: dict(kw) for n in names}, n_perturbed=0, n_jobs=n_jobs,
+                [man],
+                motions,
+                names,
+                n_components=n_components,
+                seed=seed,
+                long_factor=long_factor,
+                progress=progress,
+                method_kwargs={n: dict(kw) for n in names},
+                n_perturbed=0,
+                n_jobs=n_jobs,
             )
             for name, entry in summarise(results)[man].items():
                 out[(man, name, label)] = entry

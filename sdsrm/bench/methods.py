@@ -172,7 +172,13 @@ class SDSRMMethod(Method):
     name = "SDS-RM"
 
     def __init__(
-        self, manifold: Manifold, *, n_components: int = 10, seed: int = 0, rollout: str = "stateful", **model_kwargs: Any
+        self,
+        manifold: Manifold,
+        *,
+        n_components: int = 10,
+        seed: int = 0,
+        rollout: str = "stateful",
+        **model_kwargs: Any,
     ) -> None:
         super().__init__(manifold, n_components=n_components, seed=seed)
         self.rollout = _check_rollout(rollout)
@@ -233,7 +239,9 @@ def eq11_velocity(model: Any, coords: Array, inverse: str) -> Array:
     return -model.gain_ * np.einsum("bij,bj->bi", jac, a)
 
 
-def euler_eq11(model: Any, x0: Array, n_steps: int, dt: float, inverse: str, project: Callable[[Array], Array]) -> Array:
+def euler_eq11(
+    model: Any, x0: Array, n_steps: int, dt: float, inverse: str, project: Callable[[Array], Array]
+) -> Array:
     """Explicit Euler on eq. 11 from points ``x0`` ``(B, *point_shape)``, ``project`` after each step.
 
     Returns
@@ -269,7 +277,13 @@ class _EuclideanDS(Method):
     """
 
     def __init__(
-        self, manifold: Manifold, *, n_components: int = 10, seed: int = 0, rollout: str = "stateful", **model_kwargs: Any
+        self,
+        manifold: Manifold,
+        *,
+        n_components: int = 10,
+        seed: int = 0,
+        rollout: str = "stateful",
+        **model_kwargs: Any,
     ) -> None:
         super().__init__(manifold, n_components=n_components, seed=seed)
         self.rollout = _check_rollout(rollout)
@@ -287,7 +301,9 @@ class _EuclideanDS(Method):
         from ..model import SDSRM
 
         vecs = [self._encode(d) for d in _check_demos(demos, self.manifold)]
-        self.model_ = SDSRM(Euclidean(vecs[0].shape[1]), n_components=self.n_components, seed=self.seed, **self.model_kwargs)
+        self.model_ = SDSRM(
+            Euclidean(vecs[0].shape[1]), n_components=self.n_components, seed=self.seed, **self.model_kwargs
+        )
         self.model_.fit(cast("list[ArrayLike]", vecs), dt)
         return self
 
@@ -385,7 +401,12 @@ class FDM(Method):
     name = "FDM"
 
     def __init__(
-        self, manifold: Manifold, *, n_components: int = 10, seed: int = 0, n_kernels: int = 250,
+        self,
+        manifold: Manifold,
+        *,
+        n_components: int = 10,
+        seed: int = 0,
+        n_kernels: int = 250,
         max_lipschitz: float = 0.95,
     ) -> None:
         super().__init__(manifold, n_components=n_components, seed=seed)
@@ -490,8 +511,11 @@ class EFlow(Method):
 
         super().__init__(manifold, n_components=n_components, seed=seed)
         self.config = FlowConfig(
-            n_layers=int(n_layers), n_features=int(n_features), length_scale=float(length_scale),
-            n_iter=int(n_iter), learning_rate=float(learning_rate),
+            n_layers=int(n_layers),
+            n_features=int(n_features),
+            length_scale=float(length_scale),
+            n_iter=int(n_iter),
+            learning_rate=float(learning_rate),
         )
         self.progress = bool(progress)
 
@@ -513,7 +537,9 @@ class EFlow(Method):
         threads = torch.get_num_threads()
         torch.set_num_threads(1)  # as the benchmark pins BLAS for every method
         try:
-            self.flow_, self.losses_ = train_flow(pos, vel, self.gain_, self.config, seed=self.seed, progress=self.progress)
+            self.flow_, self.losses_ = train_flow(
+                pos, vel, self.gain_, self.config, seed=self.seed, progress=self.progress
+            )
         finally:
             torch.set_num_threads(threads)
         return self
@@ -549,7 +575,9 @@ class RGMM(Method):
 
     name = "R-GMM"
 
-    def __init__(self, manifold: Manifold, *, n_components: int = 10, seed: int = 0, scale: float | None = None) -> None:
+    def __init__(
+        self, manifold: Manifold, *, n_components: int = 10, seed: int = 0, scale: float | None = None
+    ) -> None:
         super().__init__(manifold, n_components=n_components, seed=seed)
         self.scale = float(scale) if scale is not None else (100.0 if isinstance(manifold, SPD) else 1.0)
 

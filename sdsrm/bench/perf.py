@@ -91,8 +91,15 @@ def run(args: argparse.Namespace) -> int:
         from threadpoolctl import threadpool_limits
     except ImportError:  # pragma: no cover - threadpoolctl is a dependency of the benchmark
         threadpool_limits = None
-    print(f"sdsrm-bench perf on {platform.processor() or platform.machine()}, {platform.python_version()}, numpy {np.__version__}")
-    print(f"medians of {args.repeat} runs; BLAS limited to 1 thread" if threadpool_limits else "medians (BLAS threads not limited)")
+    print(
+        f"sdsrm-bench perf on {platform.processor() or platform.machine()}, {platform.python_version()}, numpy "
+        f"{np.__version__}"
+    )
+    print(
+        f"medians of {args.repeat} runs; BLAS limited to 1 thread"
+        if threadpool_limits
+        else "medians (BLAS threads not limited)"
+    )
     if threadpool_limits is not None:
         with threadpool_limits(limits=1):
             res = measure(args.repeat, args.components)
@@ -101,19 +108,38 @@ def run(args: argparse.Namespace) -> int:
     if native.enabled:
         print("C kernels (sdsrm._native): on; the ratios compare them with the numpy code in this process")
     else:
-        print("C kernels (sdsrm._native): " + ("off (SDSRM_NATIVE=0)" if native.AVAILABLE else "not built") + "; numpy code only")
+        print(
+            "C kernels (sdsrm._native): "
+            + ("off (SDSRM_NATIVE=0)" if native.AVAILABLE else "not built")
+            + "; numpy code only"
+        )
     ms = {k: v * 1e3 for k, v in res.items() if k != "em_iterations"}
 
     def vs_numpy(key: str) -> str:
         return f"; {res['numpy_' + key] / res[key]:.1f}x faster than numpy" if "numpy_" + key in res else ""
 
     rows = [
-        ("fit, 4 demos x 101 samples, K=%d" % args.components, ms["fit_101"], f"<= {TARGETS_MS['fit_101']:g} ms", f"paper {PAPER_FIT_S * 1e3:.0f} ms: {PAPER_FIT_S * 1e3 / ms['fit_101']:.0f}x faster" + vs_numpy("fit_101")),
+        (
+            "fit, 4 demos x 101 samples, K=%d" % args.components,
+            ms["fit_101"],
+            f"<= {TARGETS_MS['fit_101']:g} ms",
+            f"paper {PAPER_FIT_S * 1e3:.0f} ms: {PAPER_FIT_S * 1e3 / ms['fit_101']:.0f}x faster" + vs_numpy("fit_101"),
+        ),
         ("fit, 4 demos x 1000 samples", ms["fit_1000"], f"<= {TARGETS_MS['fit_1000']:g} ms", ""),
-        ("velocity(x), one point", ms["velocity"] * 1e3, f"<= {TARGETS_MS['velocity'] * 1e3:g} us", f"{res['velocity'] / res['psi_with_jacobian']:.1f}x one psi+Jacobian" + vs_numpy("velocity")),
+        (
+            "velocity(x), one point",
+            ms["velocity"] * 1e3,
+            f"<= {TARGETS_MS['velocity'] * 1e3:g} us",
+            f"{res['velocity'] / res['psi_with_jacobian']:.1f}x one psi+Jacobian" + vs_numpy("velocity"),
+        ),
         ("velocity(x), 202 points batched, per point", ms["velocity_batched_per_point"] * 1e3, "", ""),
         ("rollout, 1000 steps", ms["rollout_1000"], f"<= {TARGETS_MS['rollout_1000']:g} ms", ""),
-        ("rollout, 100 starts x 1000 steps (vectorised)", ms["rollout_100x1000_vectorised"], "", f"{res['rollout_100x1000_looped'] / res['rollout_100x1000_vectorised']:.1f}x faster than a loop"),
+        (
+            "rollout, 100 starts x 1000 steps (vectorised)",
+            ms["rollout_100x1000_vectorised"],
+            "",
+            f"{res['rollout_100x1000_looped'] / res['rollout_100x1000_vectorised']:.1f}x faster than a loop",
+        ),
         ("online step (start + 1 step)", ms["step_online"] * 1e3, "", vs_numpy("step_online").lstrip("; ")),
     ]
     print(f"{'what':48s} {'median':>12s}  {'target':>12s}  note")

@@ -77,7 +77,7 @@ def plot_motion_grid(
         ax.set_title(name, fontsize=8)
         ax.set_aspect("equal", adjustable="datalim")
         ax.tick_params(labelsize=6)
-    for ax in list(axes.flat)[len(names):]:
+    for ax in list(axes.flat)[len(names) :]:
         ax.axis("off")
     if title:
         fig.suptitle(title, fontsize=10)
@@ -177,7 +177,7 @@ def plot_efficiency(
         ax.set_title(name, fontsize=9)
         ax.set_aspect("equal", adjustable="datalim")
         ax.tick_params(labelsize=6)
-    for ax in list(axes.flat)[len(panels):]:
+    for ax in list(axes.flat)[len(panels) :]:
         ax.axis("off")
     fig.suptitle(
         "Data efficiency: trained on 101-sample demos (dots, dt = 0.03 s);\n"

@@ -421,7 +421,9 @@ def map_jobs(
     try:
         from distributed import Client
     except ImportError as exc:
-        raise RuntimeError(f"the Dask backend needs dask and distributed: pip install 'sdsrm[parallel]' ({exc})") from None
+        raise RuntimeError(
+            f"the Dask backend needs dask and distributed: pip install 'sdsrm[parallel]' ({exc})"
+        ) from None
     with Client(scheduler) as client, parallel_config(backend="dask", client=client):  # connect, never start
         yield from Parallel(n_jobs=n_jobs, return_as="generator")(tasks)
 
@@ -488,7 +490,8 @@ def run_rlasa(
         for name in run:
             kw = dict(n_components=n_components, seed=seed, **method_kwargs.get(name, {}))
             jobs += [
-                MotionJob(man, name, mo, kw, long_factor, tt_repeat, n_perturbed, perturb_distance, seed) for mo in motions
+                MotionJob(man, name, mo, kw, long_factor, tt_repeat, n_perturbed, perturb_distance, seed)
+                for mo in motions
             ]
     bar = Progress(len(jobs), enabled=progress)
     results: dict[str, dict[str, dict[str, MotionResult]]] = {man: {} for man in manifolds}
@@ -685,7 +688,8 @@ def format_markdown(
             if name not in by_method:
                 tag = _not_shown_tag(name)
                 out.append(
-                    f"| {man} | {name} | {tag} | {p[0]:.3f} ± {p[1]:.3f} | | | {p[2]:.3f} ± {p[3]:.3f} | | | | | | | | |"
+                    f"| {man} | {name} | {tag} | {p[0]:.3f} ± {p[1]:.3f} | | | {p[2]:.3f} ± {p[3]:.3f} | | | | "
+                    "| | | | |"
                 )
     n_mot = len(next(iter(next(iter(results.values())).values())))
     out += [
@@ -696,8 +700,7 @@ def format_markdown(
         "(less affected by other load on the machine). Convergence: distance to the goal at the end of "
         "a rollout of 5x the demo length below 10 % / 5 % of the initial distance; the last column "
         "applies the 10 % test at the demo length. Paper columns: published Table 3 of Saveriano, "
-        "Abu-Dakka & Kyrki (2023), MATLAB on another machine. "
-        + _second_protocol_note(n_perturbed, perturb_distance),
+        "Abu-Dakka & Kyrki (2023), MATLAB on another machine. " + _second_protocol_note(n_perturbed, perturb_distance),
         "",
     ]
     for k, v in NOT_IMPLEMENTED.items():

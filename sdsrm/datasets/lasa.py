@@ -83,9 +83,7 @@ def _load(name: str) -> tuple[NDArray[np.float64], float]:
 def _check_name(name: str) -> None:
     valid = available_motions()
     if name not in valid:
-        raise ValueError(
-            f"unknown LASA motion {name!r}; valid names: {', '.join(valid)}"
-        )
+        raise ValueError(f"unknown LASA motion {name!r}; valid names: {', '.join(valid)}")
 
 
 def load_lasa(name: str) -> NDArray[np.float64]:

@@ -118,9 +118,7 @@ def lasa_3d(name: str) -> Array:
     return np.stack([c[list(rows), :].T for rows in C_ROWS])
 
 
-def riemannian_lasa(
-    name: str, manifold: ManifoldName | str = "uq", subsample: bool = True
-) -> RiemannianDemos:
+def riemannian_lasa(name: str, manifold: ManifoldName | str = "uq", subsample: bool = True) -> RiemannianDemos:
     """One motion of the Riemannian LASA data set (see the module docstring).
 
     Parameters
@@ -178,9 +176,7 @@ def riemannian_lasa(
     )
 
 
-def n_shape_s2(
-    span_deg: float = 120.0, n_demos: int = 7, subsample: bool = True
-) -> RiemannianDemos:
+def n_shape_s2(span_deg: float = 120.0, n_demos: int = 7, subsample: bool = True) -> RiemannianDemos:
     """An "N" drawn on the sphere ``S^2`` across both hemispheres (for the test of Section 5.4).
 
     The paper uses the "N" of Zeestraten et al. (2017), which is not distributed with it. This
@@ -238,7 +234,6 @@ def n_shape_s2(
         dt=dt,
         error_scale=1.0,
         description=(
-            f"LASA NShape as longitude/latitude on S^2, latitude span {span_deg:g} deg, "
-            f"{n_demos} demos, dt = {dt:g} s"
+            f"LASA NShape as longitude/latitude on S^2, latitude span {span_deg:g} deg, {n_demos} demos, dt = {dt:g} s"
         ),
     )

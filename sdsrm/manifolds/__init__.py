@@ -1,8 +1,8 @@
 """Riemannian manifolds used by SDS-RM (see :mod:`sdsrm.manifolds.base` for the conventions)."""
 
 from .base import Manifold
-from .product import Product
 from .euclidean import Euclidean
+from .product import Product
 from .quaternion import (
     UnitQuaternion,
     quat_angle,

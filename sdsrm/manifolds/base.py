@@ -104,7 +104,11 @@ class Manifold(ABC):
         kind = spec.get("type")
         n = spec.get("n")
         # JSON numbers are ints or floats; True is an int to Python, never a size here.
-        if isinstance(n, bool) or not isinstance(n, (int, float)) or not (math.isfinite(n) and n >= 1 and float(n).is_integer()):
+        if (
+            isinstance(n, bool)
+            or not isinstance(n, (int, float))
+            or not (math.isfinite(n) and n >= 1 and float(n).is_integer())
+        ):
             raise ValueError(f"the size n of {kind} must be a whole number >= 1, got {n!r}")
         size = int(n)
         if size > MAX_SPEC_SIZE:

@@ -120,7 +120,11 @@ class Product(Manifold):
         return self.join(self._map(Manifold.projection, x))
 
     def describe_violation(self, x: ArrayLike) -> str:
-        off = [f"{f!r} part: {f.describe_violation(p)}" for f, p in zip(self.factors, self.split(x)) if not f.violation(p) <= f.default_atol]
+        off = [
+            f"{f!r} part: {f.describe_violation(p)}"
+            for f, p in zip(self.factors, self.split(x))
+            if not f.violation(p) <= f.default_atol
+        ]
         return "; ".join(off) or super().describe_violation(x)
 
     def input_problem(self, x: Array) -> tuple[int, str] | None:

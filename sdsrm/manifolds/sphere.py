@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .base import Array, Manifold
 
+
 def _sinc(t: Array) -> Array:
     """``sin(t) / t`` with the limit 1 at 0 (NaN stays NaN)."""
     return np.divide(np.sin(t), t, out=np.ones_like(t), where=t != 0.0)
@@ -123,7 +124,9 @@ class Sphere(Manifold):
             # One point (a model's reproduction loop): Python floats.
             xl, bl = x.tolist(), base.tolist()
             dot = sum(map(operator.mul, xl, bl))
-            return np.array(dot < cos_limit * math.sqrt(sum(map(operator.mul, xl, xl)) * sum(map(operator.mul, bl, bl))))
+            return np.array(
+                dot < cos_limit * math.sqrt(sum(map(operator.mul, xl, xl)) * sum(map(operator.mul, bl, bl)))
+            )
         x = np.asarray(x, dtype=float)
         b = np.asarray(base, dtype=float)
         dot = np.einsum("...i,...i->...", x, b)

@@ -12,8 +12,8 @@ import time
 
 import numpy as np
 
-from sdsrm.manifolds import quat_slerp
 from sdsrm.fileio import ModelFileError, atomic_write_bytes, npz_bytes, read_npz
+from sdsrm.manifolds import quat_slerp
 from sdsrm.skill import DesiredPose
 
 GOAL_P = np.array([0.474, 0.185, 0.155])
@@ -115,11 +115,22 @@ class FakeSkill:
 
     def save(self, path) -> None:
         """One ``.npz`` file, written as ``PoseSkill.save`` writes (atomically)."""
-        meta = {"n_components": self.n_components, "k_p_goal": self.k_p_goal, "gain": self.gain,
-                "fit_report": self.fit_report}
-        atomic_write_bytes(path, npz_bytes({"fake_skill": np.array(json.dumps(meta)),
-                                            "goal_position": np.asarray(self.goal_position, float),
-                                            "goal_orientation": np.asarray(self.goal_orientation, float)}))
+        meta = {
+            "n_components": self.n_components,
+            "k_p_goal": self.k_p_goal,
+            "gain": self.gain,
+            "fit_report": self.fit_report,
+        }
+        atomic_write_bytes(
+            path,
+            npz_bytes(
+                {
+                    "fake_skill": np.array(json.dumps(meta)),
+                    "goal_position": np.asarray(self.goal_position, float),
+                    "goal_orientation": np.asarray(self.goal_orientation, float),
+                }
+            ),
+        )
 
     @classmethod
     def load(cls, path) -> "FakeSkill":

@@ -17,12 +17,12 @@ from typing import Any
 
 import numpy as np
 import pytest
+from fakes import GOAL_P, GOAL_Q
 
 from app.config import InputError
 from app.main import build_app, default_demos
 from app.screenshot import free_port
 from app.storage import bundle_to_bytes, demo_to_dict
-from fakes import GOAL_P, GOAL_Q
 
 
 def _json(obj: Any) -> bytes:
@@ -205,8 +205,9 @@ def test_a_callback_that_raises_becomes_a_notice(app, monkeypatch):
 
     monkeypatch.setattr(s, "export_bytes", boom)
     before = len(s.notices)
-    client = type("Client", (), {"send_file_download": lambda self, *a: None,
-                                 "add_notification": lambda self, *a, **k: None})()
+    client = type(
+        "Client", (), {"send_file_download": lambda self, *a: None, "add_notification": lambda self, *a, **k: None}
+    )()
     event = type("Event", (), {"client": client, "client_id": 0})()
     for cb in app.ui.btn_export._impl.update_cb:
         cb(event)

@@ -5,15 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from bounds import JOB_S
+from fakes import GOAL_P
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_session import make_session, record
 
 from app.recorder import Recorder
 from app.session import DEMONSTRATED_GOAL, Mark, demo_end_spread
 from app.storage import Demo
-from bounds import JOB_S
-from fakes import GOAL_P
-from test_session import make_session, record
 
 
 def trained(tmp_path, **kw):
@@ -347,7 +347,7 @@ def test_the_status_box_has_a_fixed_height_whatever_the_message(app):
     short = ui.status_md.content
     s.notify("warning", "a very long message " * 30)
     _frame(app)
-    assert 'height:4.4em' in short and 'height:4.4em' in ui.status_md.content
+    assert "height:4.4em" in short and "height:4.4em" in ui.status_md.content
     assert "Mode: <b>idle</b>" in ui.status_md.content
 
 

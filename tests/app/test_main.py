@@ -1,11 +1,11 @@
 """The command line and the app assembly (server, session, UI) without a browser."""
 
 import pytest
+from bounds import JOB_S
 
 from app.main import build_app, main
 from app.screenshot import free_port
 from app.text import md
-from bounds import JOB_S
 
 
 def test_help_exits_cleanly(capsys):

@@ -5,13 +5,14 @@ import pytest
 
 pytest.importorskip("sdsrm.skill", reason="sdsrm.skill is not importable")
 
+from bounds import JOB_S  # noqa: E402
+
 from app.main import default_demos  # noqa: E402
-from app.sim import STACK_MOVED_GOAL_P  # noqa: E402
-from sdsrm.manifolds import quat_angle  # noqa: E402
 from app.session import Session  # noqa: E402
+from app.sim import STACK_MOVED_GOAL_P  # noqa: E402
 from app.simlink import SimLink  # noqa: E402
 from app.storage import DemoStore  # noqa: E402
-from bounds import JOB_S  # noqa: E402
+from sdsrm.manifolds import quat_angle  # noqa: E402
 
 GOAL_P = np.array([0.474, 0.185, 0.155])
 
@@ -119,7 +120,7 @@ def test_negated_quaternion_demos_take_the_short_way(tmp_path):
     assert np.linalg.norm(p - GOAL_P) < 0.005
     assert quat_angle(q, demos[0].q[-1]) < 0.02
     # The hand's orientation path from the start of the skill: no long way round.
-    path = np.array(angles[int(len(angles) * 0.25):])
+    path = np.array(angles[int(len(angles) * 0.25) :])
     turned = sum(quat_angle(a, b) for a, b in zip(path[:-1], path[1:]))
     assert turned < 1.5 * quat_angle(q_start, demos[0].q[-1]) + 0.2, f"turned {np.degrees(turned):.0f} deg"
     s.stop()

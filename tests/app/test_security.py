@@ -13,6 +13,7 @@ import zipfile
 import numpy as np
 import pytest
 import viser
+from bounds import JOB_S
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
@@ -21,7 +22,6 @@ from app.origin import allowed_origins, normalise_origin, origin_allowed
 from app.screenshot import free_port
 from app.storage import MAX_DEMOS_PER_BUNDLE, MAX_FILE_BYTES, MAX_SAMPLES, bundle_to_bytes, demo_to_dict
 from app.text import html_text, md
-from bounds import JOB_S
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 
@@ -36,13 +36,28 @@ def app(tmp_path_factory):
 def _first_message(url: str, origin: str | None, timeout: float = JOB_S) -> bytes | str:
     """What a websocket client with this Origin receives first; raises ConnectionClosed if refused."""
     headers = {} if origin is None else {"Origin": origin}
-    with connect(url.replace("http://", "ws://"), subprotocols=[SUBPROTOCOL], additional_headers=headers,
-                 open_timeout=timeout, close_timeout=2, max_size=None) as ws:
+    with connect(
+        url.replace("http://", "ws://"),
+        subprotocols=[SUBPROTOCOL],
+        additional_headers=headers,
+        open_timeout=timeout,
+        close_timeout=2,
+        max_size=None,
+    ) as ws:
         return ws.recv(timeout=timeout)
 
 
-@pytest.mark.parametrize("origin", ["http://evil.example", "http://evil.example:{port}", "null",
-                                    "http://127.0.0.1:{other}", "https://127.0.0.1:{port}", "file://"])
+@pytest.mark.parametrize(
+    "origin",
+    [
+        "http://evil.example",
+        "http://evil.example:{port}",
+        "null",
+        "http://127.0.0.1:{other}",
+        "https://127.0.0.1:{port}",
+        "file://",
+    ],
+)
 def test_foreign_origins_get_no_state(app, origin):
     port = int(app.url.rsplit(":", 1)[1])
     origin = origin.format(port=port, other=port + 1)
@@ -51,7 +66,9 @@ def test_foreign_origins_get_no_state(app, origin):
     assert info.value.rcvd is not None and info.value.rcvd.code == 1008
 
 
-@pytest.mark.parametrize("origin", ["http://127.0.0.1:{port}", "http://localhost:{port}", "http://LOCALHOST:{port}", None])
+@pytest.mark.parametrize(
+    "origin", ["http://127.0.0.1:{port}", "http://localhost:{port}", "http://LOCALHOST:{port}", None]
+)
 def test_own_origin_gets_the_state(app, origin):
     port = int(app.url.rsplit(":", 1)[1])
     msg = _first_message(app.url, None if origin is None else origin.format(port=port))
@@ -178,19 +195,32 @@ def _zip_of_zeros(n_bytes: int) -> bytes:
 
 def _demo(n: int) -> dict:
     t = np.arange(n) * 0.01
-    return {"format": "sdsrm-demo", "version": 1, "name": "long", "t": t.tolist(),
-            "p": np.zeros((n, 3)).tolist(), "q": np.tile([1.0, 0, 0, 0], (n, 1)).tolist()}
+    return {
+        "format": "sdsrm-demo",
+        "version": 1,
+        "name": "long",
+        "t": t.tolist(),
+        "p": np.zeros((n, 3)).tolist(),
+        "q": np.tile([1.0, 0, 0, 0], (n, 1)).tolist(),
+    }
 
 
-@pytest.mark.parametrize("make, expected", [
-    (lambda: b" " * (MAX_FILE_BYTES + 1), "too large"),
-    (_npz_bomb, "npz"),
-    (lambda: _zip_of_zeros(256 * 2**20), "npz"),
-    (lambda: json.dumps(_demo(MAX_SAMPLES + 1)).encode(), f"at most {MAX_SAMPLES}"),
-    (lambda: bundle_to_bytes(default_demos()[:1] * (MAX_DEMOS_PER_BUNDLE + 1)), f"at most {MAX_DEMOS_PER_BUNDLE}"),
-    (lambda: _npz(t=np.arange(3.0), p=np.zeros((3, 3)), q=np.tile([1.0, 0, 0, 0], (3, 1)), name=np.array("\ud800")),
-     "U\\+D800|surrogate|cannot hold"),
-])
+@pytest.mark.parametrize(
+    "make, expected",
+    [
+        (lambda: b" " * (MAX_FILE_BYTES + 1), "too large"),
+        (_npz_bomb, "npz"),
+        (lambda: _zip_of_zeros(256 * 2**20), "npz"),
+        (lambda: json.dumps(_demo(MAX_SAMPLES + 1)).encode(), f"at most {MAX_SAMPLES}"),
+        (lambda: bundle_to_bytes(default_demos()[:1] * (MAX_DEMOS_PER_BUNDLE + 1)), f"at most {MAX_DEMOS_PER_BUNDLE}"),
+        (
+            lambda: _npz(
+                t=np.arange(3.0), p=np.zeros((3, 3)), q=np.tile([1.0, 0, 0, 0], (3, 1)), name=np.array("\ud800")
+            ),
+            "U\\+D800|surrogate|cannot hold",
+        ),
+    ],
+)
 def test_oversize_and_crafted_uploads_are_refused(app, make, expected):
     s = app.session
     before = [d.uid for d in s.demos]

@@ -4,11 +4,11 @@ import threading
 import time
 
 import numpy as np
+from bounds import JOB_S
+from fakes import GOAL_P, GOAL_Q, FakeSim, FakeSkill
 
 from app.session import Session
 from app.storage import DemoStore
-from bounds import JOB_S
-from fakes import GOAL_P, GOAL_Q, FakeSim, FakeSkill
 
 
 def make_session(tmp_path, **kw):

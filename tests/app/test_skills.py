@@ -13,14 +13,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from bounds import JOB_S
+from fakes import FakeSim, FakeSkill
+from test_session import record
 
 from app.session import Session
 from app.skills import SkillRecord, SkillStore, parse_description
 from app.storage import DemoStore
 from app.training import default_skill_factory
-from bounds import JOB_S
-from fakes import FakeSim, FakeSkill
-from test_session import record
 
 
 def make_session(folder: Path, **kw) -> Session:
@@ -234,16 +234,24 @@ def test_the_real_pose_skill_survives_a_restart(tmp_path):
 
 
 def test_description_round_trip_and_refusals():
-    rec = SkillRecord(name="r", train_params={"n_components": np.int64(5), "gain": None},
-                      report={"nan": float("nan"), "arr": np.arange(3.0)}, demos=[])
+    rec = SkillRecord(
+        name="r",
+        train_params={"n_components": np.int64(5), "gain": None},
+        report={"nan": float("nan"), "arr": np.arange(3.0)},
+        demos=[],
+    )
     from app.skills import description_bytes
 
     back = parse_description(description_bytes(rec))
     assert back.train_params == {"n_components": 5, "gain": None}
     assert back.report == {"nan": None, "arr": [0.0, 1.0, 2.0]}
-    for data in (b"[]", b'{"format": "sdsrm-skill", "version": 2, "name": "x"}',
-                 b'{"format": "sdsrm-skill", "version": 1, "name": "x", "demos": [{"t": [0]}]}',
-                 b'{"format": "sdsrm-demo", "version": 1}', b"\xff\xfe"):
+    for data in (
+        b"[]",
+        b'{"format": "sdsrm-skill", "version": 2, "name": "x"}',
+        b'{"format": "sdsrm-skill", "version": 1, "name": "x", "demos": [{"t": [0]}]}',
+        b'{"format": "sdsrm-demo", "version": 1}',
+        b"\xff\xfe",
+    ):
         with pytest.raises(ValueError):
             parse_description(data, filename="f.json")
 
@@ -251,10 +259,22 @@ def test_description_round_trip_and_refusals():
 # ----------------------------------------------------------------- format versions
 def _v0_description() -> dict:
     """A skill description as written before descriptions carried a version."""
-    demo = {"uid": "demo-0001", "format": "sdsrm-demo", "name": "d", "t": [0.0, 1.0],
-            "p": [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]], "q": [[1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]]}
-    return {"format": "sdsrm-skill", "name": "old skill", "created": 1718000000.0,
-            "train_params": {"n_components": 10}, "report": {"train_time_s": 0.1}, "demos": [demo]}
+    demo = {
+        "uid": "demo-0001",
+        "format": "sdsrm-demo",
+        "name": "d",
+        "t": [0.0, 1.0],
+        "p": [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]],
+        "q": [[1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]],
+    }
+    return {
+        "format": "sdsrm-skill",
+        "name": "old skill",
+        "created": 1718000000.0,
+        "train_params": {"n_components": 10},
+        "report": {"train_time_s": 0.1},
+        "demos": [demo],
+    }
 
 
 def test_a_description_of_version_0_loads():
@@ -265,7 +285,9 @@ def test_a_description_of_version_0_loads():
 
 def test_a_description_of_a_newer_version_is_refused_naming_the_file_and_both_versions():
     data = json.dumps({**_v0_description(), "version": 2}).encode()
-    with pytest.raises(ValueError, match=r"^skill-0001\.json has format version 2; this sdsrm reads version 1 and older"):
+    with pytest.raises(
+        ValueError, match=r"^skill-0001\.json has format version 2; this sdsrm reads version 1 and older"
+    ):
         parse_description(data, filename="skill-0001.json")
 
 
@@ -273,7 +295,9 @@ def test_active_file_of_version_0_is_read_and_a_newer_one_ignored(tmp_path):
     store = SkillStore(tmp_path, loader=FakeSkill.load)
     (tmp_path / "active.json").write_text(json.dumps({"format": "sdsrm-active-skill", "uid": "skill-0003"}))
     assert store.active() == ("skill-0003", [])
-    (tmp_path / "active.json").write_text(json.dumps({"format": "sdsrm-active-skill", "version": 2, "uid": "skill-0003"}))
+    (tmp_path / "active.json").write_text(
+        json.dumps({"format": "sdsrm-active-skill", "version": 2, "uid": "skill-0003"})
+    )
     uid, problems = store.active()
     assert uid is None and len(problems) == 1
     assert "active.json has format version 2; this sdsrm reads version 1 and older" in problems[0]

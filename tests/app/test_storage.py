@@ -88,9 +88,18 @@ def test_delete_moves_to_trash(tmp_path):
     [
         (b"\x89PNG\r\n\x1a\n\x00\x00", "binary"),
         (b"hello", "invalid JSON"),
-        (json.dumps({"format": "sdsrm-demo", "t": [0, 1], "p": [[0, 0, 0]], "q": [[1, 0, 0, 0]] * 2}).encode(), "p must have shape (2, 3)"),
-        (json.dumps({"format": "sdsrm-demo", "t": [0, 1], "p": [[0, 0, 0]] * 2, "q": [[2, 0, 0, 0]] * 2}).encode(), "unit quaternions"),
-        (json.dumps({"format": "sdsrm-demo", "t": [0, 0], "p": [[0, 0, 0]] * 2, "q": [[1, 0, 0, 0]] * 2}).encode(), "strictly increasing"),
+        (
+            json.dumps({"format": "sdsrm-demo", "t": [0, 1], "p": [[0, 0, 0]], "q": [[1, 0, 0, 0]] * 2}).encode(),
+            "p must have shape (2, 3)",
+        ),
+        (
+            json.dumps({"format": "sdsrm-demo", "t": [0, 1], "p": [[0, 0, 0]] * 2, "q": [[2, 0, 0, 0]] * 2}).encode(),
+            "unit quaternions",
+        ),
+        (
+            json.dumps({"format": "sdsrm-demo", "t": [0, 0], "p": [[0, 0, 0]] * 2, "q": [[1, 0, 0, 0]] * 2}).encode(),
+            "strictly increasing",
+        ),
         (json.dumps({"hello": 1}).encode(), "not a demo file"),
         (json.dumps({"format": "sdsrm-demos", "demos": []}).encode(), "no demos"),
     ],
@@ -128,9 +137,14 @@ def test_quaternions_normalised():
 # ----------------------------------------------------------------- format versions
 def _v0_demo() -> dict:
     """A demo file as written before files carried a version."""
-    return {"format": "sdsrm-demo", "name": "old", "hidden": True, "t": [0.0, 0.5, 1.0],
-            "p": [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.2, 0.0, 0.0]],
-            "q": [[1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]]}
+    return {
+        "format": "sdsrm-demo",
+        "name": "old",
+        "hidden": True,
+        "t": [0.0, 0.5, 1.0],
+        "p": [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.2, 0.0, 0.0]],
+        "q": [[1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]],
+    }
 
 
 def test_a_demo_file_of_version_0_loads(tmp_path):

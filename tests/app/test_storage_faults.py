@@ -14,16 +14,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fakes import FakeSim, FakeSkill
+from test_session import record
 
 from app.session import Session
 from app.storage import DemoStore
-from fakes import FakeSim, FakeSkill
-from test_session import record
 
 
 def _fail(name: str):
     def fail(*args, **kwargs):
         raise OSError(errno.EIO, f"injected failure in os.{name}")
+
     return fail
 
 

@@ -6,9 +6,9 @@ import pytest
 from app.main import default_demos
 from app.teaching import teaching_data
 from app.training import default_skill_factory, prepare_demos
-from sdsrm.model import NotFittedError
 from sdsrm import SDSRM
 from sdsrm.manifolds import Euclidean
+from sdsrm.model import NotFittedError
 
 
 @pytest.fixture(scope="module")

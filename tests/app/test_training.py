@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
+from bounds import JOB_S
+from fakes import FakeSkill
 
 from app.storage import Demo
 from app.training import TrainingJob, format_report, prepare_demos
-from bounds import JOB_S
-from fakes import FakeSkill
 
 
 def demo(n=200, dt=0.01, shift=0.0):
@@ -33,7 +33,9 @@ def test_prepare_rejects_empty():
 
 def test_job_runs_in_background():
     done = []
-    job = TrainingJob([demo()], n_components=4, skill_factory=lambda **p: FakeSkill(delay=0.2, **p), on_done=done.append)
+    job = TrainingJob(
+        [demo()], n_components=4, skill_factory=lambda **p: FakeSkill(delay=0.2, **p), on_done=done.append
+    )
     job.start()
     assert job.status in ("queued", "running")
     assert job.wait(JOB_S)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from sdsrm.manifolds import quat_to_matrix
 from app.ui.scene import ellipsoid_transforms, polyline_segments
+from sdsrm.manifolds import quat_to_matrix
 
 
 def test_ellipsoid_axes_match_stiffness():

@@ -45,7 +45,18 @@ def test_json_schema(slice_results: tuple[dict, list[str]]) -> None:
     results, _ = slice_results
     s = json.loads(json.dumps(summarise(results)))
     assert set(s) == {"uq", "spd"}
-    keys = {"rmse_mean", "rmse_std", "tt_mean", "tt_std", "conv_10", "conv_5", "dtwd_mean", "dtwd_std", "perturbed", "per_motion"}
+    keys = {
+        "rmse_mean",
+        "rmse_std",
+        "tt_mean",
+        "tt_std",
+        "conv_10",
+        "conv_5",
+        "dtwd_mean",
+        "dtwd_std",
+        "perturbed",
+        "per_motion",
+    }
     for man in s.values():
         assert set(man) == {"SDS-RM", "R-GMM"}
         for entry in man.values():
@@ -123,8 +134,23 @@ def test_dmp_peer_if_installed() -> None:
 def test_cli_writes_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "r.json"
     rc = main(
-        ["rlasa", "--manifold", "uq", "--motions", "Angle", "CShape", "--methods", "SDS-RM",
-         "--json", str(out), "--plots", str(tmp_path / "figs"), "--no-progress", "--long-factor", "2"]
+        [
+            "rlasa",
+            "--manifold",
+            "uq",
+            "--motions",
+            "Angle",
+            "CShape",
+            "--methods",
+            "SDS-RM",
+            "--json",
+            str(out),
+            "--plots",
+            str(tmp_path / "figs"),
+            "--no-progress",
+            "--long-factor",
+            "2",
+        ]
     )
     assert rc == 0
     data = json.loads(out.read_text())

@@ -70,7 +70,11 @@ def test_eq11_rollouts_stay_on_the_manifold(name: str, manifold: str) -> None:
     data = riemannian_lasa("Angle", manifold)
     starts = np.stack([d[0] for d in data.demos[:2]])
     for rollout in ("eq11-gmr", "eq11-newton", "open-loop"):
-        y = make_method(name, data.manifold, rollout=rollout).fit(data.demos, data.dt).reproduce_many(starts, 40, data.dt)
+        y = (
+            make_method(name, data.manifold, rollout=rollout)
+            .fit(data.demos, data.dt)
+            .reproduce_many(starts, 40, data.dt)
+        )
         assert y.shape == (2, 40, *data.manifold.point_shape)
         assert np.all(data.manifold.belongs(y))
         np.testing.assert_allclose(y[:, 0], starts, atol=1e-12)
@@ -83,11 +87,7 @@ SLICE = dict(motions=["Angle"], methods=["SDS-RM", "FDM"], long_factor=2, n_pert
 
 def _numbers(results: dict) -> dict:
     s = summarise(results)
-    return {
-        (man, name): (e["per_motion"], e["perturbed"])
-        for man, by in s.items()
-        for name, e in by.items()
-    }
+    return {(man, name): (e["per_motion"], e["perturbed"]) for man, by in s.items() for name, e in by.items()}
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,9 @@ def goal_of(m: Manifold) -> np.ndarray:
     return m.exp_coords(m.identity(), c)
 
 
-def synthetic_demos(m: Manifold, n_demos: int = 4, n_samples: int = 101, seed: int = 0, scale: float = 0.8) -> list[np.ndarray]:
+def synthetic_demos(
+    m: Manifold, n_demos: int = 4, n_samples: int = 101, seed: int = 0, scale: float = 0.8
+) -> list[np.ndarray]:
     """Curved demonstrations converging to :func:`goal_of`, with zero start and end velocity."""
     rng = np.random.default_rng(seed)
     g = goal_of(m)
@@ -31,7 +33,14 @@ def synthetic_demos(m: Manifold, n_demos: int = 4, n_samples: int = 101, seed: i
     return demos
 
 
-CONVERGENCE_MANIFOLDS = [UnitQuaternion(), SPD(2), SPD(3), Euclidean(3), Sphere(2), Product(Euclidean(3), UnitQuaternion())]
+CONVERGENCE_MANIFOLDS = [
+    UnitQuaternion(),
+    SPD(2),
+    SPD(3),
+    Euclidean(3),
+    Sphere(2),
+    Product(Euclidean(3), UnitQuaternion()),
+]
 
 
 @pytest.fixture(params=CONVERGENCE_MANIFOLDS, ids=[repr(m) for m in CONVERGENCE_MANIFOLDS])

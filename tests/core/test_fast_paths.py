@@ -186,7 +186,14 @@ def test_non_finite_and_other_dtypes() -> None:
 
 def test_multiply_broadcasts() -> None:
     rng = np.random.default_rng(3)
-    for ps, qs in [((4,), (6, 4)), ((3, 1, 4), (2, 4)), ((2, 1, 4), (1, 5, 4)), ((4,), (4000, 4)), ((4000, 4), (4,)), ((40, 1, 4), (1, 50, 4))]:
+    for ps, qs in [
+        ((4,), (6, 4)),
+        ((3, 1, 4), (2, 4)),
+        ((2, 1, 4), (1, 5, 4)),
+        ((4,), (4000, 4)),
+        ((4000, 4), (4,)),
+        ((40, 1, 4), (1, 50, 4)),
+    ]:
         p, q = rng.normal(size=ps), rng.normal(size=qs)
         out = quat_multiply(p, q)
         assert out.shape == np.broadcast_shapes(ps, qs)
@@ -240,7 +247,12 @@ def test_antipode_check(m: Sphere, tangent_space: str) -> None:
         batch = np.stack([ref, _at_angle(m, ref, 1.0), bad, -ref])
         with pytest.raises(ValueError, match=f"^demo 3, sample 2 is antipodal to the {centre}"):
             model._to_chart_checked(batch, what="demo", index=3)
-    for ok in (ref, _at_angle(m, ref, np.pi - 1e-5), (1 + 5e-7) * _at_angle(m, ref, np.pi - 1e-5, 2), _at_angle(m, ref, 1e-9)):
+    for ok in (
+        ref,
+        _at_angle(m, ref, np.pi - 1e-5),
+        (1 + 5e-7) * _at_angle(m, ref, np.pi - 1e-5, 2),
+        _at_angle(m, ref, 1e-9),
+    ):
         assert np.array_equal(model._to_chart_checked(ok, what="point"), model.to_chart(ok))
         both = np.stack([ok, ok])
         assert np.array_equal(model._to_chart_checked(both, what="point"), model.to_chart(both))

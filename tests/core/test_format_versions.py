@@ -100,7 +100,10 @@ def test_a_model_file_of_a_newer_version_is_refused(tmp_path: Path) -> None:
     model = quaternion_model()
     config = {**_v0_model_config(model), "version": FORMAT_VERSION + 1}
     path = _with_entry(tmp_path, model.to_arrays(), "config", config)
-    message = rf"^{path}: 'config' has format version {FORMAT_VERSION + 1}; this sdsrm reads version {FORMAT_VERSION} and older"
+    message = (
+        rf"^{path}: 'config' has format version {FORMAT_VERSION + 1}; "
+        rf"this sdsrm reads version {FORMAT_VERSION} and older"
+    )
     with pytest.raises(ModelFileError, match=message):
         SDSRM.load(path)
 
@@ -127,13 +130,19 @@ def test_a_pose_skill_file_of_version_0_loads_as_version_1(tmp_path: Path) -> No
     path = _with_entry(tmp_path, _skill_arrays(skill, tmp_path), "skill", _v0_skill_entry(skill))
     old = PoseSkill.load(path)
     p0, q0 = skill.default_start_
-    assert all(np.array_equal(a.p, b.p) and np.array_equal(a.q, b.q) for a, b in zip(old.rollout(p0, q0, 20), skill.rollout(p0, q0, 20)))
+    assert all(
+        np.array_equal(a.p, b.p) and np.array_equal(a.q, b.q)
+        for a, b in zip(old.rollout(p0, q0, 20), skill.rollout(p0, q0, 20))
+    )
 
 
 def test_a_pose_skill_file_of_a_newer_version_is_refused(tmp_path: Path) -> None:
     skill = pose_skill()
     entry = {**_v0_skill_entry(skill), "version": SKILL_FORMAT_VERSION + 1}
     path = _with_entry(tmp_path, _skill_arrays(skill, tmp_path), "skill", entry)
-    message = rf"^{path}: 'skill' has format version {SKILL_FORMAT_VERSION + 1}; this sdsrm reads version {SKILL_FORMAT_VERSION} and older"
+    message = (
+        rf"^{path}: 'skill' has format version {SKILL_FORMAT_VERSION + 1}; "
+        rf"this sdsrm reads version {SKILL_FORMAT_VERSION} and older"
+    )
     with pytest.raises(ModelFileError, match=message):
         PoseSkill.load(path)

@@ -12,9 +12,9 @@ from hypothesis.extra.numpy import arrays
 
 from sdsrm.manifolds import (
     SPD,
-    Product,
     Euclidean,
     Manifold,
+    Product,
     Sphere,
     UnitQuaternion,
     mandel,
@@ -200,13 +200,20 @@ def test_spec_of_every_size_round_trips(n: int, kind: type) -> None:
     ("spec", "message"),
     [
         ([1, 2], "must be a JSON object"),
-        ({"type": "Torus"}, r"unknown manifold type 'Torus'; expected one of \['Euclidean', 'Product', 'SPD', 'Sphere', 'UnitQuaternion'\]"),
+        (
+            {"type": "Torus"},
+            r"unknown manifold type 'Torus'; expected one of "
+            r"\['Euclidean', 'Product', 'SPD', 'Sphere', 'UnitQuaternion'\]",
+        ),
         ({"type": "Sphere", "n": 0}, "the size n of Sphere must be a whole number >= 1, got 0"),
         ({"type": "SPD", "n": 2.5}, "the size n of SPD must be a whole number"),
         ({"type": "Euclidean", "n": True}, "the size n of Euclidean must be a whole number"),
         ({"type": "Euclidean", "n": 10**9}, r"Euclidean\(1000000000\) is larger than 1000"),
         ({"type": "Product", "factors": [{"type": "UnitQuaternion"}]}, "at least two factors"),
-        ({"type": "Product", "factors": [{"type": "Product", "factors": []}, {"type": "UnitQuaternion"}]}, "not nested"),
+        (
+            {"type": "Product", "factors": [{"type": "Product", "factors": []}, {"type": "UnitQuaternion"}]},
+            "not nested",
+        ),
     ],
 )
 def test_from_spec_names_what_is_wrong(spec: object, message: str) -> None:
@@ -265,7 +272,9 @@ def test_canonical_is_the_nearest_representative(m: Manifold, c1: np.ndarray, c2
     flips=arrays(np.bool_, 8),
     cref=coords,
 )
-def test_make_continuous_picks_neighbouring_representatives(m: Manifold, cs: np.ndarray, flips: np.ndarray, cref: np.ndarray) -> None:
+def test_make_continuous_picks_neighbouring_representatives(
+    m: Manifold, cs: np.ndarray, flips: np.ndarray, cref: np.ndarray
+) -> None:
     path = np.stack([_point(m, c) for c in np.cumsum(cs, axis=0)])
     scrambled = np.stack([_other_representative(m, x) if f else x for x, f in zip(path, flips)])
     out = m.make_continuous(scrambled)
@@ -307,7 +316,9 @@ def test_near_cut_locus_only_at_antipodes_of_sphere_parts(m: Manifold, c1: np.nd
     assert not m.near_cut_locus(base, base, 1e-6)
     batch = m.near_cut_locus(np.stack([base, base]), np.stack([x, base]), 1e-6)
     assert batch.shape == (2,) and not batch.any()
-    antipode = m.join([-b if isinstance(f, Sphere) else b for f, b in m.parts(base)]) if isinstance(m, Product) else -base
+    antipode = (
+        m.join([-b if isinstance(f, Sphere) else b for f, b in m.parts(base)]) if isinstance(m, Product) else -base
+    )
     has_sphere_part = any(isinstance(f, Sphere) for f, _ in m.parts(base))
     if has_sphere_part:
         assert m.near_cut_locus(base, antipode, 1e-6)
@@ -350,4 +361,6 @@ def test_input_problem_names_the_first_sample_off_the_manifold(m: Manifold, cs: 
         assert problem is not None and problem[0] == 2
         assert ("has norm" in problem[1]) or ("not symmetric positive definite" in problem[1])
         if isinstance(m, Product):
-            assert problem[1].startswith(f"({m.factors[0]!r} part) ") or problem[1].startswith(f"({m.factors[1]!r} part) ")
+            assert problem[1].startswith(f"({m.factors[0]!r} part) ") or problem[1].startswith(
+                f"({m.factors[1]!r} part) "
+            )

@@ -285,7 +285,10 @@ def test_psi_jacobian_and_inverse_match_finite_differences(manifold: Manifold) -
     # d psi^-1 / db = J_psi(a)^-1 at b = psi(a), where psi^-1 is the exact Newton inverse
     b = model.psi(a)
     inv_fd = np.stack(
-        [(model.psi_inverse(b + eps * e, prior=a)[0] - model.psi_inverse(b - eps * e, prior=a)[0]) / (2 * eps) for e in eye],
+        [
+            (model.psi_inverse(b + eps * e, prior=a)[0] - model.psi_inverse(b - eps * e, prior=a)[0]) / (2 * eps)
+            for e in eye
+        ],
         axis=-1,
     )
     ok = np.linalg.cond(jac) < 1e4  # where psi is well conditioned its inverse is smooth
@@ -314,7 +317,12 @@ def test_speed_limit_holds_and_the_motion_still_converges(manifold: Manifold) ->
     assert model.max_demo_speed_ == pytest.approx(
         max(np.max(np.linalg.norm(np.diff(model.to_chart(d), axis=0), axis=1)) for d in demos) / DT, rel=1e-6
     )
-    starts = np.concatenate([np.stack([d[0] for d in demos]), random_points(manifold, model.goal, 6, seed=3, max_dist=far_distance(manifold))])
+    starts = np.concatenate(
+        [
+            np.stack([d[0] for d in demos]),
+            random_points(manifold, model.goal, 6, seed=3, max_dist=far_distance(manifold)),
+        ]
+    )
     limit = 0.3 * model.max_demo_speed_  # tight: acts on every path
     rep = model.start(starts, max_speed=limit)
     chart = [model.to_chart(rep.point)]  # the starts, unit quaternions on the goal's side

@@ -54,12 +54,18 @@ def _random_gmr(
     root = rng.normal(size=(k, d, d)) * rng.uniform(0.05, 1.0, size=(k, 1, d))
     cov = root @ np.swapaxes(root, 1, 2) + 1e-3 * np.eye(d)
     weights = rng.dirichlet(np.ones(k))
-    return GMR.from_parameters(weights, means, cov, range(d_in), range(d_in, d), gate_floor=gate_floor, gate_dof=gate_dof)
+    return GMR.from_parameters(
+        weights, means, cov, range(d_in), range(d_in, d), gate_floor=gate_floor, gate_dof=gate_dof
+    )
 
 
 @pytest.mark.parametrize("dof", [None, 1.0, 30.0])
-@pytest.mark.parametrize("k, d_in, d_out, floor", [(1, 1, 1, 0.0), (3, 2, 2, 0.0), (11, 3, 3, 0.01), (6, 6, 6, 0.0), (4, 2, 5, 0.0)])
-def test_gmr_prediction_and_jacobian_match_numpy(k: int, d_in: int, d_out: int, floor: float, dof: float | None) -> None:
+@pytest.mark.parametrize(
+    "k, d_in, d_out, floor", [(1, 1, 1, 0.0), (3, 2, 2, 0.0), (11, 3, 3, 0.01), (6, 6, 6, 0.0), (4, 2, 5, 0.0)]
+)
+def test_gmr_prediction_and_jacobian_match_numpy(
+    k: int, d_in: int, d_out: int, floor: float, dof: float | None
+) -> None:
     rng = np.random.default_rng(k * 100 + d_in)
     gmr = _random_gmr(rng, k, d_in, d_out, floor, dof)
     # Near the data, far from it (gates underflow without the max shift) and batched over two axes.

@@ -68,7 +68,9 @@ def _raise(exc: BaseException) -> Callable[..., None]:
 
 FAULTS: dict[str, Callable[[pytest.MonkeyPatch], type[BaseException]]] = {
     "fsync fails": lambda mp: (mp.setattr(os, "fsync", _raise(OSError(errno.EIO, "I/O error"))), OSError)[1],
-    "crash before the rename": lambda mp: (mp.setattr(os, "replace", _raise(OSError(errno.EIO, "I/O error"))), OSError)[1],
+    "crash before the rename": lambda mp: (mp.setattr(os, "replace", _raise(OSError(errno.EIO, "I/O error"))), OSError)[
+        1
+    ],
     "disk full at once": lambda mp: (mp.setattr(os, "write", _enospc_after(0)), OSError)[1],
     "disk full part way": lambda mp: (mp.setattr(os, "write", _enospc_after(1000)), OSError)[1],
     "interrupt mid-write": lambda mp: (mp.setattr(os, "write", _raise(KeyboardInterrupt())), KeyboardInterrupt)[1],
@@ -89,7 +91,9 @@ def _files(folder: Path) -> list[str]:
 
 @pytest.mark.parametrize("saver", SAVERS)
 @pytest.mark.parametrize("fault", FAULTS)
-def test_a_failed_save_keeps_the_old_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, saver: str, fault: str) -> None:
+def test_a_failed_save_keeps_the_old_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, saver: str, fault: str
+) -> None:
     obj = SAVERS[saver]()
     path = tmp_path / "skill.npz"
     path.write_bytes(OLD)
@@ -106,7 +110,9 @@ def test_a_failed_save_keeps_the_old_file(tmp_path: Path, monkeypatch: pytest.Mo
 
 
 @pytest.mark.parametrize("saver", SAVERS)
-def test_a_save_into_a_new_name_that_fails_leaves_no_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, saver: str) -> None:
+def test_a_save_into_a_new_name_that_fails_leaves_no_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, saver: str
+) -> None:
     monkeypatch.setattr(os, "fsync", _raise(OSError(errno.EIO, "I/O error")))
     with pytest.raises(OSError):
         SAVERS[saver]().save(tmp_path / "new.npz")
@@ -127,7 +133,9 @@ def test_a_successful_save_replaces_the_file_whole(tmp_path: Path, saver: str) -
 
 @settings(max_examples=25, deadline=None)
 @given(budget=st.integers(min_value=0, max_value=40_000), fail_on=st.sampled_from(["write", "fsync", "replace"]))
-def test_any_failure_point_keeps_the_old_file(tmp_path_factory: pytest.TempPathFactory, budget: int, fail_on: str) -> None:
+def test_any_failure_point_keeps_the_old_file(
+    tmp_path_factory: pytest.TempPathFactory, budget: int, fail_on: str
+) -> None:
     folder = tmp_path_factory.mktemp("faults")
     path = folder / "skill.npz"
     path.write_bytes(OLD)

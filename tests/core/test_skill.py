@@ -95,7 +95,9 @@ def test_pose_skill_reproduces_converges_and_switches_goals(tmp_path: Path) -> N
     loaded = PoseSkill.load(path)
     a = skill.rollout(ps[1][0], qs[1][0], 200)
     b = loaded.rollout(ps[1][0], qs[1][0], 200)
-    assert all(np.array_equal(x.p, y.p) and np.array_equal(x.q, y.q) and np.array_equal(x.K_p, y.K_p) for x, y in zip(a, b))
+    assert all(
+        np.array_equal(x.p, y.p) and np.array_equal(x.q, y.q) and np.array_equal(x.K_p, y.K_p) for x, y in zip(a, b)
+    )
     assert loaded.fit_report == skill.fit_report
 
 

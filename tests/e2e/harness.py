@@ -105,7 +105,10 @@ class AppProcess:
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
         self.proc = subprocess.Popen(
             [*_app_command(), "--port", str(self.port), "--data", str(self.data), "--status", str(self.status_path)],
-            stdout=self._log, stderr=subprocess.STDOUT, env=env, cwd=self.workdir,
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
+            env=env,
+            cwd=self.workdir,
         )
 
     def restart(self, down_s: float) -> str:
@@ -131,11 +134,13 @@ class AppProcess:
 
     def wait_ready(self) -> str:
         """Wait until the app publishes its status; returns its URL."""
+
         def ready() -> Any:
             if self.proc.poll() is not None:
                 raise AssertionError(f"sdsrm-app exited before it was ready{self.describe()}")
             st = self.status()
             return st and st.get("url")
+
         return self.waits.until("the app to start", ready, APP_START_S)
 
     def stop(self) -> None:

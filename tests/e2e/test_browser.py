@@ -19,8 +19,9 @@ from app.screenshot import CHROMIUM, canvas_is_drawn
 pytestmark = pytest.mark.browser
 
 if not os.path.exists(CHROMIUM):
-    pytest.skip(f"{CHROMIUM} is not installed (apt-get install -y chromium); browser tests skipped",
-                allow_module_level=True)
+    pytest.skip(
+        f"{CHROMIUM} is not installed (apt-get install -y chromium); browser tests skipped", allow_module_level=True
+    )
 pytest.importorskip("playwright.sync_api", reason="pip playwright is not installed")
 pytest.importorskip("sdsrm.skill", reason="the learner sdsrm.skill is not available")
 
@@ -118,15 +119,15 @@ def test_two_tabs_and_bad_train(app, open_page):
     for name in names:
         _choose(first, app, "Demo", name)
         first.get_by_role("button", name="Hide / show").click()
-        app.waits.locator(f"{name!r} hidden in the other tab",
-                          second.get_by_text(f"Hid {name!r}").first, UI_REACTION_S)
+        app.waits.locator(f"{name!r} hidden in the other tab", second.get_by_text(f"Hid {name!r}").first, UI_REACTION_S)
     assert app.status()["visible_demos"] == 0
 
     # Train in the second tab: the first tab explains why nothing was trained.
     _tab(second, app, "Train")
     second.get_by_role("button", name="Train").click()
-    app.waits.locator("the no-demo message in the other tab",
-                      first.get_by_text("No demonstration to train on").first, UI_REACTION_S)
+    app.waits.locator(
+        "the no-demo message in the other tab", first.get_by_text("No demonstration to train on").first, UI_REACTION_S
+    )
     assert app.status()["mode"] != "training"
 
     _tab(second, app, "Teach")
@@ -155,8 +156,11 @@ def test_a_script_name_stays_text(app, open_page):
     page.close()
     later = _open(open_page, app, errors)  # the stored name arrives with the state of a new tab
     _tab(later, app, "Teach")
-    app.waits.locator("the stored name, as text, in a new tab's demo list",
-                      later.get_by_role("tabpanel").get_by_text(SHOWN, exact=False).first, UI_REACTION_S)
+    app.waits.locator(
+        "the stored name, as text, in a new tab's demo list",
+        later.get_by_role("tabpanel").get_by_text(SHOWN, exact=False).first,
+        UI_REACTION_S,
+    )
     assert later.evaluate("window.pwned") is None
     assert later.locator("iframe[srcdoc]").count() == 0 and later.locator("img[src=x]").count() == 0
     _choose(later, app, "Demo", SCRIPT_NAME)  # rename it back

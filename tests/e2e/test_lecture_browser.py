@@ -17,8 +17,9 @@ from app.screenshot import CHROMIUM
 pytestmark = pytest.mark.browser
 
 if not os.path.exists(CHROMIUM):
-    pytest.skip(f"{CHROMIUM} is not installed (apt-get install -y chromium); browser tests skipped",
-                allow_module_level=True)
+    pytest.skip(
+        f"{CHROMIUM} is not installed (apt-get install -y chromium); browser tests skipped", allow_module_level=True
+    )
 pytest.importorskip("playwright.sync_api", reason="pip playwright is not installed")
 pytest.importorskip("sdsrm.skill", reason="the learner sdsrm.skill is not available")
 
@@ -48,8 +49,13 @@ def _inside(page, locator) -> bool:
     """Whether the element is drawn entirely inside the window (no scrolling needed)."""
     box = locator.bounding_box()
     size = page.viewport_size
-    return box is not None and box["y"] >= 0 and box["y"] + box["height"] <= size["height"] and \
-        box["x"] >= 0 and box["x"] + box["width"] <= size["width"]
+    return (
+        box is not None
+        and box["y"] >= 0
+        and box["y"] + box["height"] <= size["height"]
+        and box["x"] >= 0
+        and box["x"] + box["width"] <= size["width"]
+    )
 
 
 def _train(page, app) -> None:
@@ -62,8 +68,11 @@ def _train(page, app) -> None:
 def test_the_common_controls_fit_a_projector_without_scrolling(app, open_page):
     errors: list[str] = []
     page = _open(open_page, app, errors)
-    wanted = {"Play": ["Play", "Pause", "Stop", "Reset goal"], "Teach": ["Record", "Stop recording", "New skill"],
-              "Train": ["Train"]}
+    wanted = {
+        "Play": ["Play", "Pause", "Stop", "Reset goal"],
+        "Teach": ["Record", "Stop recording", "New skill"],
+        "Train": ["Train"],
+    }
     for tab, buttons in wanted.items():
         _tab(page, app, tab)
         for name in buttons:
@@ -90,9 +99,13 @@ def _project(camera: dict, points: np.ndarray, box: dict) -> np.ndarray:
 
 def _quat_matrix(q) -> np.ndarray:
     w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def test_the_goal_is_dragged_with_the_mouse_during_playback(app, open_page):
@@ -136,8 +149,11 @@ def test_the_goal_is_dragged_with_the_mouse_during_playback(app, open_page):
     app.waits.until("the goal to follow the mouse 4 cm along the dragged arrow", moved, UI_REACTION_S)
     new_goal = np.array(app.status()["goal_position"])
     assert np.linalg.norm(new_goal - goal - np.dot(new_goal - goal, axis) * axis) < 0.01  # along that arrow only
-    app.waits.until("the robot to reach the dragged goal",
-                    lambda: np.linalg.norm(np.array(app.status()["hand_position"]) - new_goal) < 0.01, ROBOT_MOVES_S)
+    app.waits.until(
+        "the robot to reach the dragged goal",
+        lambda: np.linalg.norm(np.array(app.status()["hand_position"]) - new_goal) < 0.01,
+        ROBOT_MOVES_S,
+    )
     assert not errors, errors
 
 
@@ -149,8 +165,9 @@ def test_an_open_tab_comes_back_after_a_restart_with_the_skill(app, open_page):
     assert app.status()["skill_saved"]
     app.restart(SERVER_DOWN_S)
     # The page was not reloaded: the message of the new server proves the tab reconnected.
-    app.waits.locator("the reconnected tab to show the restored skill",
-                      page.get_by_text("and the saved skill").first, APP_START_S)
+    app.waits.locator(
+        "the reconnected tab to show the restored skill", page.get_by_text("and the saved skill").first, APP_START_S
+    )
     assert app.status()["skill_trained"] and app.status()["clients"] >= 1
     _tab(page, app, "Play")
     page.get_by_role("button", name="Play").click()

@@ -46,7 +46,10 @@ def test_drill_scene_and_its_poses() -> None:
         np.testing.assert_allclose(model.geom_pos[model.geom(obj.name).id], obj.pos, atol=1e-12)
     # The stored configurations put the TCP at the grasp and at the drilling pose.
     sim = PandaSim("drill")
-    for joints, p, q in ((DRILL_START_JOINTS, DRILL_START_P, DRILL_START_Q), (DRILL_GOAL_JOINTS, DRILL_GOAL_P, DRILL_GOAL_Q)):
+    for joints, p, q in (
+        (DRILL_START_JOINTS, DRILL_START_P, DRILL_START_Q),
+        (DRILL_GOAL_JOINTS, DRILL_GOAL_P, DRILL_GOAL_Q),
+    ):
         sim.reset(joints)
         p_sim, q_sim = sim.ee_pose()
         assert np.linalg.norm(p_sim - p) < 1e-3 and _angle_deg(q_sim, q) < 0.1
@@ -81,7 +84,15 @@ def test_demos_vary_at_the_container_and_agree_at_the_drilling_pose(results: Dri
 
 def test_json_holds_the_figures_and_the_settings(results: DrillingResults) -> None:
     data = json.loads(json.dumps(drilling_to_json(results)))
-    for key in ("max_pos_dev_m", "reaction_force_n", "max_ori_dev_deg", "reaction_torque_nm", "final_pos_err_m", "settings", "paper"):
+    for key in (
+        "max_pos_dev_m",
+        "reaction_force_n",
+        "max_ori_dev_deg",
+        "reaction_torque_nm",
+        "final_pos_err_m",
+        "settings",
+        "paper",
+    ):
         assert key in data
     assert data["settings"]["force_n"] == 31.0 and data["settings"]["load_duration_s"] == LOAD_S
     assert data["paper"]["max_pos_dev_m"] == 0.031
@@ -137,9 +148,28 @@ def test_cli_passes_its_options_and_writes_the_json(results: DrillingResults, mo
     monkeypatch.setattr(drilling, "run_drilling", fake)
     out = tmp_path / "drill.json"
     with pytest.raises(SystemExit) as done:
-        main(["drill", "--json", str(out), "--force", "20", "--torque", "3", "--load-duration", "2", "--closed-loop-load", "--quiet"])
+        main(
+            [
+                "drill",
+                "--json",
+                str(out),
+                "--force",
+                "20",
+                "--torque",
+                "3",
+                "--load-duration",
+                "2",
+                "--closed-loop-load",
+                "--quiet",
+            ]
+        )
     assert done.value.code == 0
-    assert seen["force_n"] == 20.0 and seen["torque_nm"] == 3.0 and seen["load_duration_s"] == 2.0 and seen["hold_plan"] is False
+    assert (
+        seen["force_n"] == 20.0
+        and seen["torque_nm"] == 3.0
+        and seen["load_duration_s"] == 2.0
+        and seen["hold_plan"] is False
+    )
     assert json.loads(out.read_text())["max_pos_dev_m"] == results.figures["max_pos_dev_m"]
     assert "paper" in capsys.readouterr().out
     monkeypatch.undo()  # the real one rejects a bad duration before simulating anything

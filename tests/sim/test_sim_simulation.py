@@ -100,8 +100,12 @@ def test_variable_stiffness_every_step(sim: PandaSim) -> None:
     assert np.linalg.norm(sim.ee_pose()[0] - p0) < 1e-3
 
 
-@pytest.mark.parametrize(("k_p", "force"), [(1000.0, [20.0, 0.0, 0.0]), (np.diag([1500.0, 500.0, 1000.0]), [0.0, 10.0, -15.0])])
-def test_push_deflects_by_force_over_stiffness_then_recovers(sim: PandaSim, k_p: float | np.ndarray, force: list[float]) -> None:
+@pytest.mark.parametrize(
+    ("k_p", "force"), [(1000.0, [20.0, 0.0, 0.0]), (np.diag([1500.0, 500.0, 1000.0]), [0.0, 10.0, -15.0])]
+)
+def test_push_deflects_by_force_over_stiffness_then_recovers(
+    sim: PandaSim, k_p: float | np.ndarray, force: list[float]
+) -> None:
     sim.reset()
     p0, q0 = sim.ee_pose()
     k = k_p * np.eye(3) if np.ndim(k_p) == 0 else np.asarray(k_p)

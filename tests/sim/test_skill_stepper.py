@@ -23,8 +23,12 @@ class RecordingRep:
     def _pose(n: int) -> DesiredPose:
         q = quat_exp(np.array([0.0, 0.0, 0.05 * n]))
         return DesiredPose(
-            p=np.array([0.1 * n, 0.0, 0.5]), q=q, v=np.array([0.2, -0.1, 0.05]), w=np.array([0.3, -0.2, 0.4]),
-            K_p=np.eye(3) * (100.0 + n), K_o=np.eye(3) * 10.0,
+            p=np.array([0.1 * n, 0.0, 0.5]),
+            q=q,
+            v=np.array([0.2, -0.1, 0.05]),
+            w=np.array([0.3, -0.2, 0.4]),
+            K_p=np.eye(3) * (100.0 + n),
+            K_o=np.eye(3) * 10.0,
         )
 
     def step(self, dt=None, measured_p=None, measured_q=None) -> DesiredPose:
@@ -126,7 +130,6 @@ def test_a_skipped_pause_leaves_the_extrapolation_where_it_stopped():
     p_after, _ = stepper.extrapolate(1.005 - stepper.desired_time)
     np.testing.assert_allclose(p_after, d.p + 0.005 * d.v)  # where the pause stopped it
     assert stepper.tick(1.005).stepped and len(rep.calls) == 2  # the next step is due at once
-
 
 
 def test_speed_scales_the_step_and_the_twist():
