@@ -158,7 +158,7 @@ def test_a_script_name_stays_text(app, open_page):
     _tab(later, app, "Teach")
     app.waits.locator(
         "the stored name, as text, in a new tab's demo list",
-        later.get_by_role("tabpanel").get_by_text(SHOWN, exact=False).first,
+        later.locator("td").filter(has_text=SHOWN).first,
         UI_REACTION_S,
     )
     assert later.evaluate("window.pwned") is None
