@@ -6,6 +6,7 @@ interface, so tests can use a fast stand-in; :class:`SimLink` provides it for th
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -74,6 +75,10 @@ class SimLink:
     def push(self, force: np.ndarray, duration: float) -> None:
         """External force (N) at the hand for ``duration`` seconds."""
         self.sim.apply_push(force, duration)
+
+    def link_poses(self, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+        """Poses of the URDF links ``names``: positions (n, 3), orientations (n, 4) ``(w, x, y, z)``."""
+        return self.sim.link_poses(names)
 
     def joint_config(self) -> np.ndarray:
         """The 8 actuated URDF joint positions, for ``ViserUrdf.update_cfg``."""

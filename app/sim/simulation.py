@@ -8,6 +8,7 @@ the physics runs.
 from __future__ import annotations
 
 import threading
+from collections.abc import Sequence
 from typing import Any
 
 import mujoco
@@ -170,6 +171,32 @@ class PandaSim:
         """The same values as :meth:`joint_cfg` as an array, shape (8,), in yourdfpy's actuated order."""
         with self.lock:
             return np.append(self.data.qpos[self._qpos_ids], self.data.qpos[self._finger_qpos[0]])
+
+    def link_poses(self, names: Sequence[str]) -> tuple[Array, Array]:
+        """Poses of the URDF links ``names`` in the base frame (MuJoCo's bodies carry the link frames).
+
+        Returns
+        -------
+        p : array, shape (n, 3)
+            Positions (m).
+        q : array, shape (n, 4)
+            Orientations ``(w, x, y, z)``.
+
+        Raises
+        ------
+        KeyError
+            Naming a link the model does not have.
+        """
+        with self.lock:
+            self._sync()
+            ids = [self._body_id(name) for name in names]
+            return self.data.xpos[ids].copy(), self.data.xquat[ids].copy()
+
+    def _body_id(self, name: str) -> int:
+        body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if body < 0:
+            raise KeyError(f"the simulated Panda has no link {name!r}")
+        return int(body)
 
     def _sync(self) -> None:
         # After mj_step2 the stored kinematics belong to the previous state; refresh on demand.

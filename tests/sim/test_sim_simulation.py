@@ -19,7 +19,7 @@ from app.sim import (
     load_visual_urdf,
     orientation_error,
 )
-from sdsrm.manifolds import quat_conjugate, quat_exp, quat_log, quat_multiply
+from sdsrm.manifolds import quat_conjugate, quat_exp, quat_log, quat_multiply, quat_to_matrix
 
 
 @pytest.fixture(scope="module")
@@ -233,3 +233,23 @@ def test_ee_orientation_is_sign_continuous(sim: PandaSim) -> None:
         _, q = sim.ee_pose()
         assert q @ prev > 0.9
         prev = q
+
+
+def test_link_poses_are_the_urdf_link_frames():
+    """The browser draws each link where the simulation has its body: the URDF's own kinematics agree."""
+    urdf = load_visual_urdf()
+    sim = PandaSim(scene="empty")
+    links = [name for name, link in urdf.link_map.items() if link.visuals]
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        q = HOME_Q + rng.uniform(-0.4, 0.4, size=7)
+        sim.reset(q=q)
+        p, quat = sim.link_poses(links)
+        urdf.update_cfg(sim.joint_positions())
+        for name, pi, qi in zip(links, p, quat):
+            T = urdf.get_transform(name)
+            np.testing.assert_allclose(pi, T[:3, 3], atol=1e-6)
+            R = quat_to_matrix(qi)
+            np.testing.assert_allclose(R, T[:3, :3], atol=1e-6)
+    with pytest.raises(KeyError, match="no link 'elbow'"):
+        sim.link_poses(["elbow"])
