@@ -15,6 +15,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from app.sim.defaults import RUNTIME
 from app.storage import Demo
 from sdsrm.manifolds import Euclidean, UnitQuaternion, quat_continuous
 from sdsrm.preprocess import interpolate
@@ -120,8 +121,8 @@ class TrainingJob:
         demos: Sequence[Demo],
         *,
         n_components: int = 10,
-        k_p_goal: float = 1000.0,
-        k_o_goal: float = 150.0,
+        k_p_goal: float = RUNTIME.goal_stiffness[0],
+        k_o_goal: float = RUNTIME.goal_stiffness[1],
         gain: float | None = None,
         seed: int = 0,
         skill_factory: SkillFactory | None = None,
