@@ -1,11 +1,22 @@
 """The app's state, shared by every browser tab, and the real-time simulation loop.
 
-:class:`Session` owns the one simulation, the demonstrations (through a
-:class:`app.storage.DemoStore`), the recorder, the training job, the trained skill and the
-playback, and the saved skills (through a :class:`app.skills.SkillStore`). Viser runs GUI
-callbacks in a thread pool and the simulation loop runs in its own thread, so every method
-takes :attr:`Session.lock`. User mistakes never raise: each action
-returns a :class:`Notice` (also appended to :attr:`Session.notices`) that the GUI shows.
+:class:`Session` is the facade the GUI, :mod:`app.main`, :mod:`app.bench`, :mod:`app.status` and
+the tests use. It owns the one simulation and puts together the pieces that each own a part of
+the state:
+
+- :class:`app.demos.DemoLibrary`: the demonstrations (through a :class:`app.storage.DemoStore`);
+- one mode object of :mod:`app.modes` at a time (idle, recording, training, playing), each with
+  its own state and per-step work, beside the :class:`app.modes.HandleJog` and the
+  :class:`app.modes.SkillGoal`, which outlast the modes;
+- :class:`app.loop.RealtimeLoop`: the loop thread, its listeners and what it measures;
+- :class:`app.notices.MessageLog`: the messages and the status line;
+- the trained skill in memory and the saved skills (through a :class:`app.skills.SkillStore`),
+  kept here because training, loading and deleting a skill all change the mode and the goal.
+
+Viser runs GUI callbacks in a thread pool and the simulation loop runs in its own thread, so
+every method takes one lock, shared by the pieces. User mistakes never raise: each action
+returns a :class:`Notice` (also kept in :attr:`Session.notices`) that the GUI shows. The GUI
+reads the state through :meth:`Session.view`, a snapshot taken under the lock in one go.
 
 Skills
 ------
@@ -13,13 +24,6 @@ A training that succeeds is saved at once as the active skill ("skill 1", ...); 
 session loads the active skill again, so Play works without Train. A skill whose files cannot be
 written stays in memory, not saved (:attr:`Session.skill_record` has no ``uid``), and **Save as**
 writes it once the folder is writable.
-
-Modes
------
-``"idle"``       the robot holds its pose; the handle at the hand moves it (compliantly)
-``"recording"``  the robot follows the handle compliantly and its hand pose is sampled
-``"training"``   a :class:`app.training.TrainingJob` runs; the robot holds its pose
-``"playing"``    a :class:`app.playback.Playback` drives the robot with the learned skill
 """
 
 from __future__ import annotations
@@ -28,42 +32,59 @@ import copy
 import threading
 import time
 from collections import deque
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Callable, Literal
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from app import config
 from app.config import InputError, check_point, check_quaternion
+from app.demos import DemoLibrary
+from app.loop import RealtimeLoop
+from app.modes import (
+    FIRST_DEMO_START,
+    HAND_START,
+    START_WORDS,
+    HandleJog,
+    IdleMode,
+    Mark,
+    Mode,
+    ModeState,
+    PlayingMode,
+    RecordingMode,
+    SkillGoal,
+    StartChoice,
+    TrainingMode,
+)
+from app.notices import Level, MessageLog, Notice
 from app.playback import Playback
 from app.recorder import Recorder, RecordingTooShort
+from app.sim.defaults import RUNTIME
 from app.skills import SkillRecord, SkillStore
-from app.storage import Demo, DemoFormatError, DemoStore, bundle_to_bytes, parse_demo_bytes, unique_name
-from app.text import name_problem, printable
+from app.storage import Demo, DemoStore, unique_name
+from app.text import name_problem
 from app.training import SkillFactory, TrainingJob, prepare_demos
 from sdsrm.fileio import ModelFileError
-from sdsrm.manifolds import UnitQuaternion, quat_slerp
+from sdsrm.manifolds import UnitQuaternion
+
+__all__ = [
+    "DEMONSTRATED_GOAL",
+    "Frame",
+    "Mark",
+    "Mode",
+    "Notice",
+    "Session",
+    "SessionView",
+    "StartChoice",
+    "demo_end_spread",
+]
 
 _ROTATIONS = UnitQuaternion()
 
-Mode = Literal["idle", "recording", "training", "playing"]
-Level = Literal["info", "success", "warning", "error"]
-
-
-@dataclass(frozen=True)
-class Notice:
-    """A message for the user."""
-
-    level: Level
-    text: str
-    id: int = 0
-    wall_time: float = field(default_factory=time.time)
-
-    @property
-    def ok(self) -> bool:
-        """Whether the action succeeded (info or success)."""
-        return self.level in ("info", "success")
+#: The demos the skill in memory was trained on, as the learner saw them: positions (n_i, 3)
+#: and orientations (n_i, 4) of each demo, and the sampling time (s).
+PreparedDemos = tuple[list[np.ndarray], list[np.ndarray], float]
 
 
 @dataclass
@@ -82,24 +103,107 @@ class Frame:
     trace: dict[str, np.ndarray] | None  # filled by :meth:`Session.trace_arrays` when needed
     revision: int
     push_force: np.ndarray | None
+    #: the handle at the hand: grows when it is put back at the hand (see :class:`app.modes.HandleJog`)
+    handle_version: int = 0
+    handle_p: np.ndarray | None = None
+    handle_q: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
-class Mark:
-    """Something the user did during a playback, for the plots.
+class SessionView:
+    """What the GUI shows, read in one go under the session's lock (see :meth:`Session.view`).
+
+    Arrays are copies; ``skill`` is the model in memory itself, for predicting its path (read only).
 
     Attributes
     ----------
-    t : float
-        Seconds since the playback started (the plots' time axis).
-    kind : {"push", "goal"}
-    size : float
-        The push force (N), or how far the goal moved (m).
+    mode : {"idle", "recording", "training", "playing"}
+    paused : bool
+        Whether a playback is paused.
+    status : str
+        The last message.
+    notices : tuple of Notice
+        The recent messages, oldest first.
+    activity : str
+        What the mode is doing, in words ("" when idle).
+    progress : float or None
+        The training's progress (0..1), None when not training.
+    frame_rate, realtime_factor : float
+        What the loop measures (Hz; simulated seconds per wall second).
+    revision : int
+        Grows whenever something listed here changes.
+    demos : tuple of Demo
+        Every demo, hidden ones too, in order.
+    unsaved : frozenset of str
+        Uids of the demos kept in memory because their file could not be written.
+    can_undo_delete : bool
+        Whether a deleted demo can be brought back.
+    start_options : tuple of StartChoice
+        Where a playback may start; ``start_choice`` is the chosen one.
+    start_pose : (array (3,), array (4,)) or None
+        Where a playback from ``start_choice`` starts; None without a skill.
+    speed_choice : str
+        A key of :data:`app.config.PLAYBACK_SPEEDS`.
+    goal : (array (3,), array (4,)) or None
+        The goal in use: position (m) and orientation ``(w, x, y, z)``; None before a skill.
+    learned_goal : (array (3,), array (4,)) or None
+        The goal the skill learned.
+    goal_presets : tuple of str
+        The goals the GUI offers (see :meth:`Session.goal_preset_names`).
+    skill : object or None
+        The skill in memory.
+    skill_record : SkillRecord or None
+        What is known about it (``uid`` empty while it is not saved).
+    skill_demos_prepared : PreparedDemos or None
+        Its demos as the learner saw them.
+    report : dict
+        Its training report.
+    skill_records : tuple of SkillRecord
+        The saved skills.
+    train_params : dict
+        The parameters of the next training.
+    auto_play : bool
+        Whether a playback starts when a training ends.
+    handle_version : int
+    handle_p : array, shape (3,)
+    handle_q : array, shape (4,)
+        The handle at the hand (see :class:`app.modes.HandleJog`).
     """
 
-    t: float
-    kind: Literal["push", "goal"]
-    size: float
+    mode: Mode
+    paused: bool
+    status: str
+    notices: tuple[Notice, ...]
+    activity: str
+    progress: float | None
+    frame_rate: float
+    realtime_factor: float
+    revision: int
+    demos: tuple[Demo, ...]
+    unsaved: frozenset[str]
+    can_undo_delete: bool
+    start_options: tuple[StartChoice, ...]
+    start_choice: StartChoice
+    start_pose: tuple[np.ndarray, np.ndarray] | None
+    speed_choice: str
+    goal: tuple[np.ndarray, np.ndarray] | None
+    learned_goal: tuple[np.ndarray, np.ndarray] | None
+    goal_presets: tuple[str, ...]
+    skill: Any
+    skill_record: SkillRecord | None
+    skill_demos_prepared: PreparedDemos | None
+    report: dict[str, Any]
+    skill_records: tuple[SkillRecord, ...]
+    train_params: dict[str, Any]
+    auto_play: bool
+    handle_version: int
+    handle_p: np.ndarray
+    handle_q: np.ndarray
+
+    @property
+    def visible_demos(self) -> list[Demo]:
+        """The demos drawn and trained on."""
+        return [d for d in self.demos if not d.hidden]
 
 
 #: Demos whose ends are further apart than this (m, rad) get a warning before training.
@@ -144,10 +248,14 @@ class Session:
     follow_stiffness : (float, float)
         Translational (N/m) and rotational (Nm/rad) stiffness with which the robot follows the
         handle: low, so the hand lags and moves smoothly like a hand-guided robot.
+    hold_stiffness : (float, float)
+        Stiffness (N/m, Nm/rad) with which the robot holds its pose when nothing moves it.
     handle_time_constant : float
         Low-pass filter (s) between the handle and the commanded pose.
     auto_play : bool
         Start playback as soon as training ends.
+    max_recording_s : float
+        Recordings are stopped after this many seconds.
     skill_store : SkillStore, optional
         Where trained skills are saved; default ``skills/`` in the demo folder. Its active skill
         is loaded at construction.
@@ -161,9 +269,9 @@ class Session:
         sim: Any,
         *,
         skill_factory: SkillFactory | None = None,
-        record_rate: float = 50.0,
-        follow_stiffness: tuple[float, float] = (500.0, 40.0),
-        hold_stiffness: tuple[float, float] = (1000.0, 100.0),
+        record_rate: float = RUNTIME.demo_rate_hz,
+        follow_stiffness: tuple[float, float] = RUNTIME.hand_guiding_stiffness,
+        hold_stiffness: tuple[float, float] = RUNTIME.hold_stiffness,
         handle_time_constant: float = 0.05,
         auto_play: bool = True,
         max_recording_s: float = 60.0,
@@ -171,21 +279,21 @@ class Session:
         goal_presets: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
     ) -> None:
         self.lock = threading.RLock()
-        self.store = store
         self.sim = sim
         self.skill_factory = skill_factory
         self.recorder = Recorder(record_rate)
-        self.follow_stiffness = follow_stiffness
-        self.hold_stiffness = hold_stiffness
-        self.handle_tc = handle_time_constant
         self.auto_play = auto_play
         self.max_recording_s = max_recording_s
-        self.mode: Mode = "idle"
-        self.status = "Ready"
-        self.notices: deque[Notice] = deque(maxlen=200)
-        self._notice_id = 0
-        self.revision = 0
-        self.demos: list[Demo] = []
+        self._log = MessageLog()
+        self.library = DemoLibrary(store, self.lock, self._log)
+        self.goal_presets = {
+            name: (
+                check_point(p, f"The goal preset {name!r}"),
+                check_quaternion(q, f"The orientation of the goal preset {name!r}"),
+            )
+            for name, (p, q) in (goal_presets or {}).items()
+        }
+        # the skill in memory and the saved ones
         self.skill: Any = None
         self.report: dict[str, Any] = {}
         self.skill_store = skill_store if skill_store is not None else SkillStore(store.folder / "skills")
@@ -194,292 +302,244 @@ class Session:
         #: what is known about the skill in memory (``uid`` empty while it is not saved)
         self.skill_record: SkillRecord | None = None
         #: the demos the skill in memory was trained on, as the learner saw them (teaching view)
-        self.skill_demos_prepared: tuple[list[np.ndarray], list[np.ndarray], float] | None = None
-        self._pending_skill_names: set[str] = set()
-        self.job: TrainingJob | None = None
-        self.playback: Playback | None = None
-        self.last_trace: dict[str, np.ndarray] | None = None
-        self.goal_p: np.ndarray | None = None
-        self.goal_q: np.ndarray | None = None
-        self.learned_goal: tuple[np.ndarray, np.ndarray] | None = None
+        self.skill_demos_prepared: PreparedDemos | None = None
+        self._skill_names_being_written: set[str] = set()
         self.train_params: dict[str, Any] = dict(
             n_components=int(config.GAUSSIANS.default),
             gain=None,
             k_p_goal=config.GOAL_STIFFNESS.default,
             k_o_goal=config.GOAL_ROTATIONAL_STIFFNESS.default,
         )
-        #: uids of recordings kept in memory because their file could not be written
-        self.unsaved: set[str] = set()
-        self._unsaved_count = 0
-        self._pending_names: set[str] = set()
-        self.start_choice = "first demo"
-        self.push_force_shown: np.ndarray | None = None
-        self._push_shown_until = -1.0
-        self.goal_presets = {
-            name: (
-                check_point(p, f"The goal preset {name!r}"),
-                check_quaternion(q, f"The orientation of the goal preset {name!r}"),
-            )
-            for name, (p, q) in (goal_presets or {}).items()
-        }
+        # the modes and what outlasts them
+        self._jog = HandleJog(
+            sim, follow_stiffness=follow_stiffness, hold_stiffness=hold_stiffness, time_constant=handle_time_constant
+        )
+        self._jog.hold_hand()
+        self._mode: ModeState = IdleMode(self._jog)
+        self._goal = SkillGoal()
+        self._last_job: TrainingJob | None = None
+        self._last_playing: PlayingMode | None = None
+        self.start_choice: StartChoice = FIRST_DEMO_START
         #: the playback speed's label (a key of :data:`app.config.PLAYBACK_SPEEDS`)
         self.speed_choice = config.DEFAULT_PLAYBACK_SPEED
-        #: pushes and goal changes of the current (or last) playback, oldest first
-        self.marks: list[Mark] = []
-        #: deleted demos and where their files went, for :meth:`undo_delete` (last one last)
-        self.deleted: list[tuple[Demo, Path]] = []
+        self.push_force_shown: np.ndarray | None = None
+        self._push_shown_until = -1.0
+        # wall time not yet simulated (less than one physics step)
+        self._unsimulated_s = 0.0
         # timing, for the benchmark and the status line
         self.train_pressed_wall: float | None = None
         self.latency_train_to_motion: float | None = None
-        self._frame_times: deque[float] = deque(maxlen=120)
-        self._rt_window: deque[tuple[float, float]] = deque(maxlen=240)
-        # handle / commanded pose while idle or recording
-        self.handle_version = 0
-        p, q = sim.ee_pose()
-        self.handle_p, self.handle_q = np.array(p), np.array(q)
-        self._cmd_p, self._cmd_q = np.array(p), np.array(q)
-        self._hold(p, q)
-        # loop
-        self._loop_thread: threading.Thread | None = None
-        self._stop = threading.Event()
-        self._listeners: list[Callable[[Frame], None]] = []
-        self.frame_rate = 60.0
-        self.realtime_factor = 1.0
+        self.loop: RealtimeLoop[Frame] = RealtimeLoop(
+            self.advance, lambda: self.sim.time, self.frame, self._on_loop_error
+        )
         self.reload()
         self.reload_skills()
+
+    # ------------------------------------------------------------------------------------------
+    # state, read by the GUI and the tests
+    @property
+    def mode(self) -> Mode:
+        """``"idle"``, ``"recording"``, ``"training"`` or ``"playing"`` (see :mod:`app.modes`)."""
+        return self._mode.name
+
+    @property
+    def store(self) -> DemoStore:
+        """Where the demos live on disk."""
+        return self.library.store
+
+    @property
+    def demos(self) -> list[Demo]:
+        """Every demo, hidden ones too (the library's list: do not change it)."""
+        return self.library.demos
+
+    @property
+    def unsaved(self) -> set[str]:
+        """Uids of recordings kept in memory because their file could not be written."""
+        return self.library.unsaved
+
+    @property
+    def deleted(self) -> list[tuple[Demo, Any]]:
+        """Deleted demos and where their files went (last one last)."""
+        return self.library.deleted
+
+    @property
+    def notices(self) -> deque[Notice]:
+        """The recent messages, oldest first."""
+        return self._log.notices
+
+    @property
+    def status(self) -> str:
+        """The last message."""
+        return self._log.status
+
+    @property
+    def revision(self) -> int:
+        """Grows whenever something the GUI lists changes."""
+        return self._log.revision
+
+    @property
+    def job(self) -> TrainingJob | None:
+        """The running (or last) training job."""
+        return self._last_job
+
+    @property
+    def playback(self) -> Playback | None:
+        """The playback while playing, else None."""
+        return self._mode.playback if isinstance(self._mode, PlayingMode) else None
+
+    @property
+    def last_trace(self) -> dict[str, np.ndarray] | None:
+        """The trace of the last stopped playback, or None."""
+        last = self._last_playing
+        return None if last is None else last.final_trace
+
+    @property
+    def handle_p(self) -> np.ndarray:
+        """Where the handle at the hand is (3,)."""
+        return self._jog.handle_p
+
+    @property
+    def handle_q(self) -> np.ndarray:
+        """The handle's orientation ``(w, x, y, z)`` (4,)."""
+        return self._jog.handle_q
+
+    @property
+    def handle_version(self) -> int:
+        """Grows when the handle is put back at the hand."""
+        return self._jog.version
+
+    @property
+    def goal_p(self) -> np.ndarray | None:
+        """The goal position in use (3,), None before a skill."""
+        return self._goal.p
+
+    @property
+    def goal_q(self) -> np.ndarray | None:
+        """The goal orientation in use ``(w, x, y, z)`` (4,), None before a skill."""
+        return self._goal.q
+
+    @property
+    def learned_goal(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The goal the skill in memory learned, or None."""
+        return self._goal.learned
+
+    @property
+    def frame_rate(self) -> float:
+        """The frame rate the loop aims at (Hz)."""
+        return self.loop.frame_rate
+
+    @property
+    def paused(self) -> bool:
+        """Whether a playback is paused."""
+        pb = self.playback
+        return pb is not None and pb.paused
+
+    def view(self) -> SessionView:
+        """A read-only snapshot of what the GUI shows, taken under the lock in one go."""
+        with self.lock:
+            activity, progress = self._mode.activity()
+            goal = None if self._goal.p is None or self._goal.q is None else (self._goal.p.copy(), self._goal.q.copy())
+            learned = self._goal.learned
+            return SessionView(
+                mode=self.mode,
+                paused=self.paused,
+                status=self.status,
+                notices=tuple(self.notices),
+                activity=activity,
+                progress=progress,
+                frame_rate=self.loop.measured_frame_rate(),
+                realtime_factor=self.loop.measured_realtime_factor(),
+                revision=self.revision,
+                demos=tuple(self.demos),
+                unsaved=frozenset(self.unsaved),
+                can_undo_delete=bool(self.deleted),
+                start_options=tuple(self.start_options()),
+                start_choice=self.start_choice,
+                start_pose=self.start_pose(self.start_choice) if self.skill is not None else None,
+                speed_choice=self.speed_choice,
+                goal=goal,
+                learned_goal=None if learned is None else (learned[0].copy(), learned[1].copy()),
+                goal_presets=tuple(self.goal_preset_names()),
+                skill=self.skill,
+                skill_record=self.skill_record,
+                skill_demos_prepared=self.skill_demos_prepared,
+                report=dict(self.report),
+                skill_records=tuple(self.skill_records),
+                train_params=dict(self.train_params),
+                auto_play=self.auto_play,
+                handle_version=self._jog.version,
+                handle_p=self._jog.handle_p.copy(),
+                handle_q=self._jog.handle_q.copy(),
+            )
 
     # ------------------------------------------------------------------------------------------
     # messages
     def notify(self, level: Level, text: str) -> Notice:
         """Record a message for the GUI and return it (made printable: see :mod:`app.text`)."""
         with self.lock:
-            self._notice_id += 1
-            text = printable(text)
-            n = Notice(level, text, self._notice_id)
-            self.notices.append(n)
-            self.status = text
-            self.revision += 1
-            return n
-
-    def _changed(self) -> None:
-        self.revision += 1
+            return self._log.notify(level, text)
 
     # ------------------------------------------------------------------------------------------
-    # demos
+    # demos (see :class:`app.demos.DemoLibrary`)
     def reload(self) -> list[str]:
         """(Re)read the demos from the store; returns the messages about skipped files."""
-        demos, problems = self.store.load()
-        with self.lock:
-            self.demos = demos
-            for msg in problems:
-                self.notify("warning", msg)
-            self._changed()
-        return problems
+        return self.library.reload()
 
     def visible_demos(self) -> list[Demo]:
         """Demos used for training and drawn in the scene."""
-        with self.lock:
-            return [d for d in self.demos if not d.hidden]
+        return self.library.visible()
 
     def demo(self, uid: str) -> Demo | None:
         """The demo with this uid, or None."""
-        with self.lock:
-            return next((d for d in self.demos if d.uid == uid), None)
+        return self.library.get(uid)
 
     def add_demo(self, demo: Demo) -> Demo:
-        """Store a demo under a unique name and append it (the file is written first).
-
-        The file is written without the session lock (a large import must not stall the
-        simulation); the name is reserved meanwhile, so names stay unique.
+        """Store a demo under a unique name and append it (see :meth:`app.demos.DemoLibrary.add`).
 
         Raises
         ------
         OSError
             If the file cannot be written; nothing is appended.
         """
-        with self.lock:
-            name = unique_name(demo.name, [d.name for d in self.demos] + sorted(self._pending_names))
-            self._pending_names.add(name)
-        try:
-            stored = self.store.add(demo.copy(name=name))
-        finally:
-            with self.lock:
-                self._pending_names.discard(name)
-        with self.lock:
-            self.demos.append(stored)
-            self._changed()
-            return stored
-
-    def _keep_unsaved(self, demo: Demo) -> Demo:
-        """Keep a demo whose file could not be written in memory (see :meth:`save_unsaved`)."""
-        self._unsaved_count += 1
-        kept = demo.copy(
-            name=unique_name(demo.name, [d.name for d in self.demos]), uid=f"unsaved-{self._unsaved_count}"
-        )
-        self.demos.append(kept)
-        self.unsaved.add(kept.uid)
-        self._changed()
-        return kept
+        return self.library.add(demo)
 
     def save_unsaved(self) -> Notice:
         """Try again to write the demos kept in memory."""
-        with self.lock:
-            pending = [d for d in self.demos if d.uid in self.unsaved]
-            if not pending:
-                return self.notify("info", "Every demo is saved")
-            saved, failed = [], ""
-            for d in pending:
-                try:
-                    stored = self.store.add(d.copy(uid=""))
-                except OSError as exc:
-                    failed = f"{exc}"
-                    break
-                self.demos[self.demos.index(d)] = stored
-                self.unsaved.discard(d.uid)
-                saved.append(stored.name)
-            self._changed()
-            if failed:
-                return self.notify(
-                    "error",
-                    f"Saved {len(saved)} of {len(pending)} demo(s); still not saved "
-                    f"({failed}): they stay in memory, try again",
-                )
-            return self.notify("success", f"Saved {', '.join(repr(n) for n in saved)} to {self.store.folder}")
+        return self.library.save_unsaved()
 
     def rename_demo(self, uid: str, name: str) -> Notice:
         """Rename a demo (names stay unique)."""
-        with self.lock:
-            d = self.demo(uid)
-            if d is None:
-                return self.notify("error", "No such demo (was it deleted in another tab?)")
-            problem = name_problem(name)
-            if problem:
-                return self.notify("warning", f"Not renamed: {problem}")
-            name = name.strip()
-            if name == d.name:
-                return self.notify("info", f"Demo is already named {name!r}")
-            new = unique_name(name, [x.name for x in self.demos if x.uid != uid])
-            updated = d.copy(name=new)
-            try:
-                if uid not in self.unsaved:
-                    self.store.update(updated)
-            except OSError as exc:
-                return self.notify("error", f"Could not rename {d.name!r}: {exc}")
-            self.demos[self.demos.index(d)] = updated
-            return self.notify("success", f"Renamed {d.name!r} to {new!r}")
+        return self.library.rename(uid, name)
 
     def set_hidden(self, uid: str, hidden: bool) -> Notice:
         """Hide (keep but do not draw or train on) or show a demo."""
-        with self.lock:
-            d = self.demo(uid)
-            if d is None:
-                return self.notify("error", "No such demo (was it deleted in another tab?)")
-            updated = d.copy(hidden=bool(hidden))
-            try:
-                if uid not in self.unsaved:
-                    self.store.update(updated)
-            except OSError as exc:
-                return self.notify("error", f"Could not change {d.name!r}: {exc}")
-            self.demos[self.demos.index(d)] = updated
-            return self.notify("info", f"{'Hid' if hidden else 'Showing'} {d.name!r}")
+        return self.library.set_hidden(uid, hidden)
 
     def delete_demo(self, uid: str) -> Notice:
         """Delete a demo: its file moves to the store's ``trash/`` folder."""
-        with self.lock:
-            d = self.demo(uid)
-            if d is None:
-                return self.notify("error", "No such demo (was it deleted in another tab?)")
-            if uid in self.unsaved:
-                self.demos.remove(d)
-                self.unsaved.discard(uid)
-                self._changed()
-                return self.notify("info", f"Deleted {d.name!r}, which was never saved to a file")
-            try:
-                where = self.store.delete(uid)
-            except OSError as exc:
-                return self.notify("error", f"Could not delete {d.name!r}: {exc}")
-            self.demos.remove(d)
-            self.deleted.append((d, where))
-            self._changed()
-            return self.notify(
-                "info", f"Deleted {d.name!r} (its file was moved to {where.parent}; Undo delete brings it back)"
-            )
+        return self.library.delete(uid)
 
     def undo_delete(self) -> Notice:
         """Bring back the demo deleted last (its file returns from ``trash/``)."""
-        with self.lock:
-            if not self.deleted:
-                return self.notify("info", "Nothing to undo")
-            d, where = self.deleted[-1]
-            try:
-                restored = self.store.restore(where, d.uid)
-            except OSError as exc:
-                return self.notify("error", f"Could not bring back {d.name!r}: {exc}")
-            self.deleted.pop()
-            name = unique_name(d.name, [x.name for x in self.demos])
-            if name != d.name:  # the name was taken meanwhile
-                restored = restored.copy(name=name)
-                try:
-                    self.store.update(restored)
-                except OSError as exc:
-                    return self.notify("warning", f"Brought back {d.name!r}, but could not rename it: {exc}")
-            self.demos.append(restored)
-            self._changed()
-            return self.notify("info", f"Brought back {restored.name!r}")
+        return self.library.undo_delete()
 
     def new_skill(self) -> Notice:
         """Start a fresh set of demos: the visible ones are hidden (kept, and shown again at will)."""
         with self.lock:
             if self.mode in ("recording", "training"):
                 return self.notify("warning", f"Wait until the {self.mode} ends")
-            aside = [d for d in self.demos if not d.hidden]
-            failed = []
-            for d in aside:
-                updated = d.copy(hidden=True)
-                try:
-                    if d.uid not in self.unsaved:
-                        self.store.update(updated)
-                except OSError as exc:
-                    failed.append(f"{d.name!r} ({exc})")
-                    continue
-                self.demos[self.demos.index(d)] = updated
-            self._changed()
-            if failed:
-                return self.notify("error", f"Could not put aside {', '.join(failed)}")
-            return self.notify(
-                "info",
-                f"Put {len(aside)} demo(s) aside (hidden, not deleted): record the demos of the new skill, then Train",
-            )
+            return self.library.put_aside()
 
     def import_bytes(self, filename: str, data: bytes) -> Notice:
         """Import demos from an uploaded file (JSON demo, JSON bundle or .npz)."""
-        try:
-            demos = parse_demo_bytes(data, filename=filename)
-        except DemoFormatError as exc:
-            return self.notify("error", f"Import failed, nothing was added. {exc}")
-        names = []
-        for d in demos:
-            try:
-                names.append(self.add_demo(d).name)
-            except (OSError, DemoFormatError) as exc:
-                added = f"; imported {len(names)} before it: {', '.join(names)}" if names else ""
-                return self.notify(
-                    "error", f"Import from {filename} stopped at {d.name!r}, which could not be saved ({exc}){added}"
-                )
-        return self.notify("success", f"Imported {len(names)} demo(s) from {filename}: {', '.join(names)}")
+        return self.library.import_bytes(filename, data)
 
     def export_bytes(self) -> bytes:
         """All demos (hidden ones too) as one bundle file (serialised without the session lock)."""
-        with self.lock:
-            demos = list(self.demos)
-        return bundle_to_bytes(demos)
+        return self.library.export_bytes()
 
     # ------------------------------------------------------------------------------------------
-    # holding / handle
-    def _hold(self, p: np.ndarray, q: np.ndarray, stiffness: tuple[float, float] | None = None) -> None:
-        kp, ko = stiffness or self.hold_stiffness
-        self.sim.set_target(np.asarray(p, float), np.asarray(q, float), None, None, kp * np.eye(3), ko * np.eye(3))
-
+    # handle
     def set_handle(self, p: np.ndarray, q: np.ndarray) -> Notice | None:
         """The user moved the handle at the hand (idle: jog the robot; recording: guide it).
 
@@ -490,22 +550,9 @@ class Session:
         except InputError as exc:
             return self.notify("warning", str(exc))
         with self.lock:
-            if self.mode not in ("idle", "recording"):
-                return None
-            self.handle_p, self.handle_q = p, q
+            if isinstance(self._mode, (IdleMode, RecordingMode)):
+                self._jog.move_handle(p, q)
             return None
-
-    def _follow_handle(self, dt: float) -> None:
-        a = min(1.0, dt / self.handle_tc)
-        self._cmd_p = self._cmd_p + a * (self.handle_p - self._cmd_p)
-        self._cmd_q = quat_slerp(self._cmd_q, self.handle_q, a)
-        self._hold(self._cmd_p, self._cmd_q, self.follow_stiffness)
-
-    def _reset_handle_to_hand(self) -> None:
-        self.handle_version += 1
-        p, q = self.sim.ee_pose()
-        self.handle_p, self.handle_q = np.array(p), np.array(q)
-        self._cmd_p, self._cmd_q = np.array(p), np.array(q)
 
     # ------------------------------------------------------------------------------------------
     # recording
@@ -518,36 +565,21 @@ class Session:
                 return self.notify("warning", "Wait until training ends before recording")
             if self.mode == "playing":
                 self._stop_playback("Playback stopped for recording")
-            self._reset_handle_to_hand()
-            self.recorder.start(self.sim.time)
-            self.mode = "recording"
+            self._mode = RecordingMode(self._jog, self.recorder, self.sim, self.max_recording_s)
             return self.notify("info", "Recording: drag the handle at the hand, then press Stop")
 
     def stop_recording(self, name: str | None = None) -> Notice:
         """Stop and save the recording (or explain why it was not kept)."""
         with self.lock:
-            if self.mode != "recording":
+            if not isinstance(self._mode, RecordingMode):
                 return self.notify("info", "Not recording")
-            self.mode = "idle"
-            base = name or f"demo {len(self.demos) + 1}"
+            recorder = self._mode.recorder
+            self._mode = IdleMode(self._jog)
             try:
-                demo = self.recorder.stop(name=base)
+                demo = recorder.stop(name=name or self.library.next_recording_name())
             except RecordingTooShort as exc:
                 return self.notify("warning", str(exc))
-            try:
-                stored = self.add_demo(demo)
-            except OSError as exc:
-                kept = self._keep_unsaved(demo)
-                return self.notify(
-                    "error",
-                    f"Could not save the recording ({exc}). It is kept in memory as "
-                    f"{kept.name!r}: press Save again once the folder is writable",
-                )
-            return self.notify(
-                "success",
-                f"Saved {stored.name!r}: {stored.n_samples} samples, {stored.duration:.1f} s "
-                f"({self.store.folder / (stored.uid + '.json')})",
-            )
+            return self.library.add_recording(demo)
 
     # ------------------------------------------------------------------------------------------
     # training
@@ -582,6 +614,11 @@ class Session:
                 )
             self.train_params.update(checked)
 
+    def set_auto_play(self, on: bool) -> None:
+        """Whether a playback starts as soon as a training ends."""
+        with self.lock:
+            self.auto_play = bool(on)
+
     def train(self) -> Notice:
         """Start training on the visible demos in the background."""
         with self.lock:
@@ -601,28 +638,27 @@ class Session:
                 self.notify("warning", spread)
             if self.mode == "playing":
                 self._stop_playback("Playback stopped for training")
-            self.mode = "training"
-            self.job = TrainingJob(
-                demos, **self.train_params, skill_factory=self.skill_factory, on_done=self._on_trained
-            )
-            self.job.start()
+            job = TrainingJob(demos, **self.train_params, skill_factory=self.skill_factory, on_done=self._on_trained)
+            self._last_job = job
+            self._mode = TrainingMode(job)
+            job.start()
             k = self.train_params["n_components"]
             return self.notify("info", f"Training on {len(demos)} demo(s) with {k} Gaussians...")
 
     def _on_trained(self, job: TrainingJob) -> None:
         with self.lock:
-            if job is not self.job:
+            if job is not self._last_job:
                 return
-            self.mode = "idle"
+            self._mode = IdleMode(self._jog)
             if job.status != "done":
                 self.notify("error", job.message)
                 return
-            names = [r.name for r in self.skill_records] + sorted(self._pending_skill_names)
+            names = [r.name for r in self.skill_records] + sorted(self._skill_names_being_written)
             record = SkillRecord(
                 name=unique_name(f"skill {len(self.skill_records) + 1}", names),
                 train_params=dict(job.params),
                 report=dict(job.report),
-                demos=[d.copy(uid="" if d.uid in self.unsaved else d.uid) for d in job.demos],
+                demos=self.library.as_saved_in_skill(job.demos),
             )
             self._use_skill(job.skill, record, job.prepared)
             to_save = self._skill_for_file()
@@ -632,25 +668,14 @@ class Session:
         # The playback runs while the files are written.
         self._save_skill_files(to_save, record, replaces=record)
 
-    def _use_skill(
-        self, skill: Any, record: SkillRecord, prepared: tuple[list[np.ndarray], list[np.ndarray], float] | None
-    ) -> None:
+    def _use_skill(self, skill: Any, record: SkillRecord, prepared: PreparedDemos | None) -> None:
         """Make ``skill`` the one in memory (call with the lock held)."""
         self.skill = skill
         self.report = dict(record.report)
         self.skill_record = record
         self.skill_demos_prepared = prepared
-        self.learned_goal = (
-            np.array(self.skill.goal_position, float).copy(),
-            np.array(self.skill.goal_orientation, float).copy(),
-        )
-        if self.goal_p is not None and self.goal_q is not None and self._goal_user_set:
-            self._apply_goal()
-        else:
-            self.goal_p, self.goal_q = self.learned_goal
-        self._changed()
-
-    _goal_user_set = False
+        self._goal.adopt(skill)
+        self._log.changed()
 
     # ------------------------------------------------------------------------------------------
     # saved skills
@@ -675,7 +700,7 @@ class Session:
             if loaded is not None and self.mode not in ("training", "playing"):
                 self._use_skill(loaded[0], loaded[1], self._prepared(loaded[1]))
                 self._adopt_train_params(loaded[1])
-            self._changed()
+            self._log.changed()
         return problems
 
     def skills(self) -> list[SkillRecord]:
@@ -695,7 +720,7 @@ class Session:
             return self.skill_record is not None and bool(self.skill_record.uid)
 
     @staticmethod
-    def _prepared(record: SkillRecord) -> tuple[list[np.ndarray], list[np.ndarray], float] | None:
+    def _prepared(record: SkillRecord) -> PreparedDemos | None:
         try:
             return prepare_demos(record.demos)
         except ValueError:  # a skill saved without its demos
@@ -712,15 +737,15 @@ class Session:
     def _skill_for_file(self) -> Any:
         """A copy of the skill in memory with its learned goal, for writing while it plays (lock held)."""
         model = copy.deepcopy(self.skill)
-        if self.learned_goal is not None:
-            model.goal_position, model.goal_orientation = (x.copy() for x in self.learned_goal)
+        if self._goal.learned is not None:
+            model.goal_position, model.goal_orientation = (x.copy() for x in self._goal.learned)
         return model
 
     def _save_skill_files(self, model: Any, record: SkillRecord, *, replaces: SkillRecord) -> Notice:
         """Write ``model`` as a new skill without the lock; if the skill in memory is still the
         one described by ``replaces``, the new record describes it and becomes the active one."""
         with self.lock:
-            self._pending_skill_names.add(record.name)
+            self._skill_names_being_written.add(record.name)
         try:
             stored = self.skill_store.add(model, record)
         except Exception as exc:  # noqa: BLE001 - a disk or learner error must not lose the skill in memory
@@ -732,10 +757,10 @@ class Session:
             )
         finally:
             with self.lock:
-                self._pending_skill_names.discard(record.name)
+                self._skill_names_being_written.discard(record.name)
         with self.lock:
             self.skill_records.append(stored)
-            self._changed()
+            self._log.changed()
             where = self.skill_store.model_path(stored.uid)
             if self.skill_record is not replaces:  # trained or loaded another one meanwhile
                 return self.notify("success", f"Saved the skill {stored.name!r} ({where})")
@@ -760,7 +785,7 @@ class Session:
             problem = name_problem(name)
             if problem:
                 return self.notify("warning", f"Not saved: {problem}")
-            taken = [r.name for r in self.skill_records] + sorted(self._pending_skill_names)
+            taken = [r.name for r in self.skill_records] + sorted(self._skill_names_being_written)
             record = current.copy(name=unique_name(name.strip(), taken), uid="")
             model = self._skill_for_file()
         return self._save_skill_files(model, record, replaces=current)
@@ -809,22 +834,22 @@ class Session:
             name = name.strip()
             if name == record.name:
                 return self.notify("info", f"The skill is already named {name!r}")
-            taken = [r.name for r in self.skill_records if r.uid != uid] + sorted(self._pending_skill_names)
+            taken = [r.name for r in self.skill_records if r.uid != uid] + sorted(self._skill_names_being_written)
             updated = record.copy(name=unique_name(name, taken))
-            self._pending_skill_names.add(updated.name)
+            self._skill_names_being_written.add(updated.name)
         try:
             self.skill_store.update(updated)  # the description holds the demo copies: without the lock
         except OSError as exc:
             return self.notify("error", f"Could not rename the skill {record.name!r}: {exc}")
         finally:
             with self.lock:
-                self._pending_skill_names.discard(updated.name)
+                self._skill_names_being_written.discard(updated.name)
         with self.lock:
             if record in self.skill_records:
                 self.skill_records[self.skill_records.index(record)] = updated
             if self.skill_record is record:
                 self.skill_record = updated
-            self._changed()
+            self._log.changed()
             return self.notify("success", f"Renamed the skill {record.name!r} to {updated.name!r}")
 
     def delete_skill(self, uid: str) -> Notice:
@@ -838,14 +863,15 @@ class Session:
             except OSError as exc:
                 return self.notify("error", f"Could not delete the skill {record.name!r}: {exc}")
             self.skill_records.remove(record)
-            self._changed()
+            self._log.changed()
             text = f"Deleted the skill {record.name!r} (its files were moved to {where})"
             if self.skill_record is not record:
                 return self.notify("info", text)
             if self.mode == "playing":
                 self._stop_playback(None)
             self.skill, self.skill_record, self.report = None, None, {}
-            self.skill_demos_prepared, self.learned_goal = None, None
+            self.skill_demos_prepared = None
+            self._goal.forget_learned()
             try:
                 self.skill_store.set_active(None)
             except OSError as exc:
@@ -854,21 +880,28 @@ class Session:
 
     # ------------------------------------------------------------------------------------------
     # playback
-    def start_options(self) -> list[str]:
-        """Choices for where a playback starts: the hand's current pose or a demo's start."""
+    def start_options(self) -> list[StartChoice]:
+        """Where a playback may start: the hand where it is, the first visible demo's start, or a visible demo's."""
         with self.lock:
-            return ["current pose", "first demo"] + [f"start of {d.name}" for d in self.demos if not d.hidden]
+            return [HAND_START, FIRST_DEMO_START] + [StartChoice("demo", d.uid) for d in self.visible_demos()]
 
-    def _start_pose(self, choice: str) -> tuple[np.ndarray, np.ndarray] | None:
+    def choose_start(self, choice: StartChoice) -> None:
+        """Where the next playback starts (and the predicted path begins); see :meth:`start_options`."""
+        with self.lock:
+            self.start_choice = choice
+
+    def _start_pose(self, choice: StartChoice) -> tuple[np.ndarray, np.ndarray] | None:
+        """The first pose of the demo ``choice`` names, or None for the hand (or a demo not shown)."""
         visible = self.visible_demos()
-        if choice == "first demo" and visible:
+        if choice.kind == "first demo" and visible:
             return visible[0].p[0], visible[0].q[0]
-        for d in visible:
-            if choice == f"start of {d.name}":
-                return d.p[0], d.q[0]
+        if choice.kind == "demo":
+            demo = next((d for d in visible if d.uid == choice.demo_uid), None)
+            if demo is not None:
+                return demo.p[0], demo.q[0]
         return None
 
-    def start_pose(self, choice: str) -> tuple[np.ndarray, np.ndarray]:
+    def start_pose(self, choice: StartChoice) -> tuple[np.ndarray, np.ndarray]:
         """Where a playback from ``choice`` (see :meth:`start_options`) starts: a demo's start or the hand."""
         with self.lock:
             pose = self._start_pose(choice)
@@ -880,10 +913,12 @@ class Session:
             p, q = self.sim.ee_pose()
             return np.array(p, float), np.array(q, float)
 
-    def play(self, start: str | None = None) -> Notice:
-        """Run the trained skill from ``start`` (see :meth:`start_options`)."""
+    def play(self, start: StartChoice | str | None = None) -> Notice:
+        """Run the trained skill from ``start``: one of :meth:`start_options`, or a word of
+        :data:`app.modes.START_WORDS` (``"current pose"``, ``"first demo"``); None: the chosen start."""
         with self.lock:
-            if start is not None and start not in self.start_options():
+            choice = START_WORDS.get(start, None) if isinstance(start, str) else start
+            if start is not None and choice not in self.start_options():
                 return self.notify("warning", f"Cannot start from {start!r}: choose one of the listed starts")
             if self.skill is None:
                 msg = "Training is still running" if self.mode == "training" else "Train a skill first (press Train)"
@@ -892,30 +927,33 @@ class Session:
                 return self.notify("warning", "Stop the recording before playing")
             if self.mode == "training":
                 return self.notify("warning", "Wait until training ends")
-            if self.playback is not None:
+            if isinstance(self._mode, PlayingMode):
                 self._stop_playback(None)
-            choice = start or self.start_choice
+            choice = choice or self.start_choice
             try:
-                self.playback = Playback(self.skill, self.sim, start_pose=self._start_pose(choice))
+                playback = Playback(self.skill, self.sim, start_pose=self._start_pose(choice))
             except Exception as exc:  # noqa: BLE001 - a learner error must not kill the GUI
                 return self.notify("error", f"Could not start the playback: {type(exc).__name__}: {exc}")
-            self.playback.speed = config.PLAYBACK_SPEEDS[self.speed_choice]
-            self.mode = "playing"
-            self.marks = []
-            return self.notify("info", f"Playing from {choice}")
+            playback.speed = config.PLAYBACK_SPEEDS[self.speed_choice]
+            self._mode = self._last_playing = PlayingMode(playback)
+            return self.notify("info", f"Playing from {self._start_words(choice)}")
+
+    def _start_words(self, choice: StartChoice) -> str:
+        """A start in words, for the messages."""
+        if choice.kind == "hand":
+            return "current pose"
+        if choice.kind == "first demo":
+            return "first demo"
+        demo = self.demo(choice.demo_uid)
+        return f"start of {demo.name if demo is not None else choice.demo_uid}"
 
     def _stop_playback(self, message: str | None) -> None:
-        pb = self.playback
-        if pb is None:
+        """End the playback, hold the hand where it is and go idle (lock held)."""
+        if not isinstance(self._mode, PlayingMode):
             return
-        pb.stop(message or "Stopped")
-        self.last_trace = pb.trace.arrays()
-        self.playback = None
-        p, q = self.sim.ee_pose()
-        self._reset_handle_to_hand()
-        self._hold(p, q)
-        if self.mode == "playing":
-            self.mode = "idle"
+        self._mode.stop(message or "Stopped")
+        self._mode = IdleMode(self._jog)
+        self._jog.hold_hand()
         if message:
             self.notify("info", message)
 
@@ -941,26 +979,22 @@ class Session:
                 self.playback.speed = config.PLAYBACK_SPEEDS[choice]
             return self.notify("info", f"Speed: {choice}")
 
-    @property
-    def paused(self) -> bool:
-        """Whether a playback is paused."""
-        pb = self.playback
-        return pb is not None and pb.paused
-
     def pause(self) -> Notice:
         """Hold the robot where the playback has brought it (see :meth:`resume`)."""
         with self.lock:
-            if self.playback is None or not self.playback.running:
+            pb = self.playback
+            if pb is None or not pb.running:
                 return self.notify("info", "Nothing to pause: press Play first")
-            self.playback.pause()
+            pb.pause()
             return self.notify("info", "Paused: the robot holds its pose (Resume to go on)")
 
     def resume(self) -> Notice:
         """Continue a paused playback."""
         with self.lock:
-            if not self.paused:
+            pb = self.playback
+            if pb is None or not pb.paused:
                 return self.notify("info", "Nothing to resume")
-            self.playback.resume()
+            pb.resume()
             return self.notify("info", "Resumed")
 
     def toggle_play(self) -> Notice:
@@ -972,6 +1006,18 @@ class Session:
                 return self.pause()
             return self.play()
 
+    def marks_copy(self) -> list[Mark]:
+        """The pushes and goal changes of the current (or last) playback, oldest first."""
+        with self.lock:
+            return [] if self._last_playing is None else list(self._last_playing.marks)
+
+    @property
+    def marks(self) -> list[Mark]:
+        """The pushes and goal changes of the current (or last) playback (a copy)."""
+        return self.marks_copy()
+
+    # ------------------------------------------------------------------------------------------
+    # goal
     def set_goal(self, p: np.ndarray, q: np.ndarray) -> Notice | None:
         """Switch the goal (position and orientation ``(w, x, y, z)``), live during playback.
 
@@ -984,30 +1030,13 @@ class Session:
             return self.notify("warning", str(exc))
         with self.lock:
             self._mark_goal_change(p)
-            self.goal_p, self.goal_q = p, q
-            self._goal_user_set = True
-            if self.skill is not None:
-                self._apply_goal()
-            self._changed()
+            self._goal.choose(p, q, self.skill)
+            self._log.changed()
             return None
 
     def _mark_goal_change(self, new_p: np.ndarray) -> None:
-        """Mark a goal change in the plots; a drag sends many, one mark per half second is enough."""
-        pb = self.playback
-        if pb is None or self.goal_p is None:
-            return
-        t = pb.elapsed
-        moved = float(np.linalg.norm(new_p - self.goal_p))
-        last = next((m for m in reversed(self.marks) if m.kind == "goal"), None)
-        if last is not None and t - last.t <= 0.5:
-            self.marks[self.marks.index(last)] = Mark(last.t, "goal", last.size + moved)
-        elif moved > 0.0:
-            self.marks.append(Mark(t, "goal", moved))
-
-    def marks_copy(self) -> list[Mark]:
-        """The marks of the current (or last) playback."""
-        with self.lock:
-            return list(self.marks)
+        if isinstance(self._mode, PlayingMode) and self._goal.p is not None:
+            self._mode.mark_goal_change(self._goal.p, new_p)
 
     def goal_preset_names(self) -> list[str]:
         """The goals the GUI offers: the demonstrated one, then the presets."""
@@ -1029,18 +1058,15 @@ class Session:
     def reset_goal(self) -> Notice:
         """Back to the demonstrated goal."""
         with self.lock:
-            if self.learned_goal is None:
+            learned = self._goal.learned
+            if learned is None or self.skill is None:
                 return self.notify("info", "No trained skill yet")
-            self._goal_user_set = False
-            self._mark_goal_change(self.learned_goal[0])
-            self.goal_p, self.goal_q = (x.copy() for x in self.learned_goal)
-            self._apply_goal()
+            self._mark_goal_change(learned[0])
+            self._goal.reset(self.skill)
             return self.notify("info", "Goal reset to the demonstrated one")
 
-    def _apply_goal(self) -> None:
-        self.skill.goal_position = self.goal_p.copy()
-        self.skill.goal_orientation = self.goal_q.copy()
-
+    # ------------------------------------------------------------------------------------------
+    # push
     def push(self, force: np.ndarray, duration: float = config.PUSH_DURATION.default) -> Notice:
         """Push the hand with ``force`` (N, at most :data:`app.config.PUSH_FORCE`) for ``duration`` s."""
         try:
@@ -1059,12 +1085,12 @@ class Session:
             self.push_force_shown = force.copy()
             # A push of a quarter second is over before the eye finds the arrow.
             self._push_shown_until = self.sim.time + max(duration, config.PUSH_SHOWN_S)
-            if self.playback is not None:
-                self.marks.append(Mark(self.playback.elapsed, "push", float(np.linalg.norm(force))))
+            if isinstance(self._mode, PlayingMode):
+                self._mode.mark_push(force)
             return self.notify("info", f"Pushed the hand with {np.linalg.norm(force):.0f} N for {duration:.2f} s")
 
     # ------------------------------------------------------------------------------------------
-    # simulation loop
+    # simulation
     def advance(self, wall_dt: float, *, max_steps: int = 250) -> int:
         """Advance the simulation by ``wall_dt`` seconds (at most ``max_steps`` physics steps).
 
@@ -1072,24 +1098,20 @@ class Session:
         """
         with self.lock:
             sim = self.sim
-            self._carry = getattr(self, "_carry", 0.0) + wall_dt
-            n = int(self._carry / sim.dt)
+            self._unsimulated_s += wall_dt
+            n = int(self._unsimulated_s / sim.dt)
             if n > max_steps:
                 n = max_steps
-                self._carry = 0.0  # the simulation is behind real time: drop the backlog
+                self._unsimulated_s = 0.0  # the simulation is behind real time: drop the backlog
             else:
-                self._carry -= n * sim.dt
+                self._unsimulated_s -= n * sim.dt
             for _ in range(n):
-                if self.mode in ("idle", "recording") and self.playback is None:
-                    self._follow_handle(sim.dt)
+                mode = self._mode
+                mode.before_step(sim.dt)
                 sim.step()
-                if self.mode == "recording":
-                    p, q = sim.ee_pose()
-                    self.recorder.sample(sim.time, p, q)
-                elif self.playback is not None:
-                    self.playback.tick()
+                mode.after_step(sim)
             self._note_train_to_motion()
-            if self.mode == "recording" and self.recorder.elapsed > self.max_recording_s:
+            if isinstance(self._mode, RecordingMode) and self._mode.over_time():
                 self.stop_recording()
             if self.push_force_shown is not None and sim.time > self._push_shown_until:
                 self.push_force_shown = None
@@ -1126,10 +1148,13 @@ class Session:
                 K_p=None if d is None else np.array(d.K_p),
                 desired_p=None if d is None else np.array(d.p),
                 desired_q=None if d is None else np.array(d.q),
-                recording_path=self.recorder.path() if self.mode == "recording" else None,
+                recording_path=self._mode.path() if isinstance(self._mode, RecordingMode) else None,
                 trace=None,
                 revision=self.revision,
                 push_force=None if self.push_force_shown is None else self.push_force_shown.copy(),
+                handle_version=self._jog.version,
+                handle_p=self._jog.handle_p.copy(),
+                handle_q=self._jog.handle_q.copy(),
             )
 
     def summary(self) -> dict[str, Any]:
@@ -1145,6 +1170,7 @@ class Session:
         with self.lock:
             p, _ = self.sim.ee_pose()
             last = self.notices[-1] if self.notices else None
+            goal_p, goal_q = self._goal.p, self._goal.q
             return {
                 "mode": self.mode,
                 "demos": len(self.demos),
@@ -1155,8 +1181,8 @@ class Session:
                 "skills": len(self.skill_records),
                 "sim_time": float(self.sim.time),
                 "hand_position": [float(v) for v in p],
-                "goal_position": None if self.goal_p is None else [float(v) for v in self.goal_p],
-                "goal_orientation": None if self.goal_q is None else [float(v) for v in self.goal_q],
+                "goal_position": None if goal_p is None else [float(v) for v in goal_p],
+                "goal_orientation": None if goal_q is None else [float(v) for v in goal_q],
                 "paused": self.paused,
                 "speed": config.PLAYBACK_SPEEDS[self.speed_choice],
                 "frame_rate": self.measured_frame_rate(),
@@ -1167,86 +1193,37 @@ class Session:
     def activity(self) -> tuple[str, float | None]:
         """What the current mode is doing, in words, and the training progress (0..1) or None."""
         with self.lock:
-            if self.mode == "recording":
-                return f"{self.recorder.elapsed:.1f} s, {self.recorder.n_samples} samples", None
-            if self.mode == "training" and self.job is not None:
-                return self.job.message, float(self.job.progress)
-            if self.mode == "playing" and self.playback is not None:
-                return self.playback.message, None
-            return "", None
+            return self._mode.activity()
 
     def trace_arrays(self) -> dict[str, np.ndarray] | None:
         """The current (or last) playback's trace as arrays, or None."""
         with self.lock:
-            pb = self.playback
-            return pb.trace.arrays() if pb is not None else self.last_trace
+            return None if self._last_playing is None else self._last_playing.trace()
 
+    # ------------------------------------------------------------------------------------------
+    # the real-time loop (see :class:`app.loop.RealtimeLoop`)
     def add_frame_listener(self, fn: Callable[[Frame], None]) -> None:
         """Call ``fn(frame)`` from the loop thread after each frame's physics."""
-        self._listeners.append(fn)
+        self.loop.add_listener(fn)
 
-    def start_loop(self, frame_rate: float = 45.0) -> None:
+    def start_loop(self, frame_rate: float = RUNTIME.loop_rate_hz) -> None:
         """Start the real-time loop thread (physics, then the listeners, ``frame_rate`` times a second)."""
-        self.frame_rate = frame_rate
-        self._stop.clear()
-        self._loop_thread = threading.Thread(target=self._loop, name="sdsrm-sim-loop", daemon=True)
-        self._loop_thread.start()
+        self.loop.start(frame_rate)
 
     def stop_loop(self) -> None:
         """Stop the loop thread and wait for it."""
-        self._stop.set()
-        if self._loop_thread is not None:
-            self._loop_thread.join(timeout=5)
-            self._loop_thread = None
+        self.loop.stop()
 
-    def _loop(self) -> None:
-        period = 1.0 / self.frame_rate
-        last = time.perf_counter()
-        next_frame = last
-        while not self._stop.is_set():
-            now = time.perf_counter()
-            dt, last = now - last, now
-            t_sim0 = self.sim.time
-            try:
-                self.advance(dt)
-            except Exception as exc:  # noqa: BLE001 - keep the app alive, tell the user
-                import traceback
-
-                traceback.print_exc()
-                with self.lock:
-                    if self.playback is not None:
-                        self._stop_playback(None)
-                    self.mode = "idle" if self.mode == "playing" else self.mode
-                self.notify("error", f"Simulation error: {type(exc).__name__}: {exc}")
-            self._rt_window.append((now, self.sim.time - t_sim0))
-            if self._listeners:
-                fr = self.frame()
-                for fn in list(self._listeners):
-                    try:
-                        fn(fr)
-                    except Exception:  # noqa: BLE001
-                        import traceback
-
-                        traceback.print_exc()
-            self._frame_times.append(time.perf_counter())
-            next_frame += period
-            delay = next_frame - time.perf_counter()
-            if delay > 0:
-                time.sleep(delay)
-            else:
-                next_frame = time.perf_counter()
+    def _on_loop_error(self, exc: Exception) -> None:
+        """The simulation raised: stop a playback (it may be the cause) and tell the user."""
+        with self.lock:
+            self._stop_playback(None)
+        self.notify("error", f"Simulation error: {type(exc).__name__}: {exc}")
 
     def measured_frame_rate(self) -> float:
         """Frames per second of the loop over the last two seconds."""
-        ts = list(self._frame_times)
-        if len(ts) < 2:
-            return 0.0
-        return (len(ts) - 1) / (ts[-1] - ts[0])
+        return self.loop.measured_frame_rate()
 
     def measured_realtime_factor(self) -> float:
         """Simulation seconds per wall second over the loop's recent frames."""
-        w = list(self._rt_window)
-        if len(w) < 2:
-            return 0.0
-        span = w[-1][0] - w[0][0]
-        return sum(s for _, s in w[1:]) / span if span > 0 else 0.0
+        return self.loop.measured_realtime_factor()

@@ -22,7 +22,7 @@ from scipy.spatial.transform import Rotation
 from app import config
 from app.config import InputError
 from app.playback import predict_path
-from app.session import DEMONSTRATED_GOAL, Frame, Notice, Session
+from app.session import DEMONSTRATED_GOAL, Frame, Notice, Session, SessionView, StartChoice
 from app.teaching import EXPLANATION, teaching_data
 from app.text import html_text, md
 from app.training import format_report
@@ -76,6 +76,16 @@ def quat_to_rpy_deg(q: np.ndarray) -> np.ndarray:
     return Rotation.from_quat([x, y, z, w]).as_euler("xyz", degrees=True)
 
 
+def start_label(choice: StartChoice, demos: tuple[Any, ...] | list[Any]) -> str:
+    """What the Start dropdown shows for ``choice``, a demo's start named after the demo."""
+    if choice.kind == "hand":
+        return "current pose"
+    if choice.kind == "first demo":
+        return "first demo"
+    name = next((d.name for d in demos if d.uid == choice.demo_uid), choice.demo_uid)
+    return f"start of {name}"
+
+
 def _shortcuts_markdown() -> str:
     """The keyboard shortcuts as a markdown table."""
     rows = ["| key | does |", "|---|---|"] + [f"| {key} | {text} |" for key, _, text in SHORTCUTS]
@@ -126,7 +136,9 @@ class AppUI:
         self._last_trace: dict[str, np.ndarray] | None = None
         self._uid_of_label: dict[str, str] = {}
         self._skill_uid_of_label: dict[str, str] = {}
-        self._drag_target = "Goal" if session.skill is not None else "Hand"
+        self._view = session.view()
+        self._start_of_label: dict[str, StartChoice] = {}
+        self._drag_target = "Goal" if self._view.skill is not None else "Hand"
         self._goal_fields_key: Any = None
         self._shown_mode = ""
         self._build_gui()
@@ -136,7 +148,8 @@ class AppUI:
     # ===================================================================================== GUI
     def _build_gui(self) -> None:
         gui = self.server.gui
-        s = self.session
+        v = self._view
+        self._start_of_label = self._start_labels(v)
         gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
         gui.add_markdown("**SDS-RM teaching app**: drag the hand to **Record** demos, **Train**, then **Play**.")
         # A fixed-height box: a message that wraps never moves the buttons below it.
@@ -153,18 +166,20 @@ class AppUI:
                 "Pause", icon=viser.Icon.PLAYER_PAUSE, hint="Hold the robot where it is; press again to resume (space)"
             )
             self.btn_stop = gui.add_button("Stop", icon=viser.Icon.PLAYER_STOP, hint="End the playback")
-            self.start_dd = gui.add_dropdown("Start from", options=s.start_options(), initial_value=s.start_choice)
+            self.start_dd = gui.add_dropdown(
+                "Start from", options=list(self._start_of_label), initial_value=start_label(v.start_choice, v.demos)
+            )
             self.speed_dd = gui.add_dropdown(
                 "Speed",
                 options=list(config.PLAYBACK_SPEEDS),
-                initial_value=s.speed_choice,
+                initial_value=v.speed_choice,
                 hint="How fast the robot moves along the learned path, also while it plays",
             )
             self.drag_buttons = gui.add_button_group("Drag", options=_DRAG_TARGETS)
             self.drag_md = gui.add_markdown("")
             with gui.add_folder("Goal"):
                 self.goal_dd = gui.add_dropdown(
-                    "Goal preset", options=s.goal_preset_names(), initial_value=DEMONSTRATED_GOAL
+                    "Goal preset", options=list(v.goal_presets), initial_value=DEMONSTRATED_GOAL
                 )
                 low, high = config.WORKSPACE_LOW, config.WORKSPACE_HIGH
                 self.goal_pos = gui.add_vector3(
@@ -235,7 +250,7 @@ class AppUI:
         with tabs.add_tab("Train", viser.Icon.BRAIN):
             r = config.GAUSSIANS
             self.sl_k = gui.add_slider(
-                "Gaussians", min=r.low, max=r.high, step=r.step, initial_value=s.train_params["n_components"]
+                "Gaussians", min=r.low, max=r.high, step=r.step, initial_value=v.train_params["n_components"]
             )
             r = config.GAIN
             self.num_gain = gui.add_number(
@@ -243,9 +258,9 @@ class AppUI:
             )
             r = config.GOAL_STIFFNESS
             self.sl_kp = gui.add_slider(
-                "Goal stiffness (N/m)", min=r.low, max=r.high, step=r.step, initial_value=s.train_params["k_p_goal"]
+                "Goal stiffness (N/m)", min=r.low, max=r.high, step=r.step, initial_value=v.train_params["k_p_goal"]
             )
-            self.cb_autoplay = gui.add_checkbox("Play after training", initial_value=s.auto_play)
+            self.cb_autoplay = gui.add_checkbox("Play after training", initial_value=v.auto_play)
             self.btn_train = gui.add_button(
                 "Train", icon=viser.Icon.BRAIN, color="green", hint="Learn a skill from the visible demos"
             )
@@ -367,19 +382,26 @@ class AppUI:
             labels[label] = uid
         return labels
 
-    def _labels(self, demos: list[Any]) -> dict[str, str]:
+    def _labels(self, demos: tuple[Any, ...], unsaved: frozenset[str]) -> dict[str, str]:
         """A unique dropdown label for each demo, label -> uid."""
         return self._unique_labels(
             [
                 (
-                    d.name
-                    + (" (not saved)" if d.uid in self.session.unsaved else "")
-                    + (" (hidden)" if d.hidden else ""),
+                    d.name + (" (not saved)" if d.uid in unsaved else "") + (" (hidden)" if d.hidden else ""),
                     d.uid,
                 )
                 for d in demos
             ]
         )
+
+    @staticmethod
+    def _start_labels(view: SessionView) -> dict[str, StartChoice]:
+        """A dropdown label for each start a playback may have, label -> start."""
+        return {start_label(choice, view.demos): choice for choice in view.start_options}
+
+    def _chosen_start(self) -> StartChoice | None:
+        """The start whose label the Start dropdown shows, or None for a label not offered."""
+        return self._start_of_label.get(self.start_dd.value)
 
     def _skill_labels(self, records: list[Any], active_uid: str | None) -> dict[str, str]:
         """A unique dropdown label for each saved skill, label -> uid."""
@@ -412,7 +434,7 @@ class AppUI:
 
     def _show_train_params(self) -> None:
         """Put the training parameters of the session (those of a loaded skill) on the sliders."""
-        params = self.session.train_params
+        params = self.session.view().train_params
         self.sl_k.value = params["n_components"]
         self.sl_kp.value = params["k_p_goal"]
         self.num_gain.value = 0.0 if params["gain"] is None else params["gain"]
@@ -464,7 +486,7 @@ class AppUI:
 
         @g(self.btn_pause.on_click)
         def _(event: Any) -> None:
-            self._tell(event, s.resume() if s.paused else s.pause())
+            self._tell(event, s.resume() if s.view().paused else s.pause())
 
         @g(self.btn_new_skill.on_click)
         def _(event: Any) -> None:
@@ -508,18 +530,27 @@ class AppUI:
         @g(self.btn_train.on_click)
         def _(event: Any) -> None:
             s.set_train_params(n_components=self.sl_k.value, gain=self.num_gain.value, k_p_goal=self.sl_kp.value)
-            s.auto_play = self.cb_autoplay.value is True
-            s.start_choice = self.start_dd.value
+            s.set_auto_play(self.cb_autoplay.value is True)
+            start = self._chosen_start()
+            if start is not None:
+                s.choose_start(start)
             self._tell(event, s.train())
 
         @g(self.btn_play.on_click)
         def _(event: Any) -> None:
-            s.start_choice = self.start_dd.value
-            self._tell(event, s.play(self.start_dd.value))
+            start = self._chosen_start()
+            if start is None:
+                refused = f"Cannot start from {self.start_dd.value!r}: choose one of the listed starts"
+                self._tell(event, s.notify("warning", refused))
+                return
+            s.choose_start(start)
+            self._tell(event, s.play(start))
 
         @g(self.start_dd.on_update)
         def _(event: Any) -> None:
-            s.start_choice = self.start_dd.value
+            start = self._chosen_start()
+            if start is not None:
+                s.choose_start(start)
             self._prediction_key = None
 
         @g(self.btn_reset_goal.on_click)
@@ -617,7 +648,7 @@ class AppUI:
         s = self.session
         actions: dict[str, Callable[[], Notice | None]] = {
             "space": lambda: s.toggle_play(),
-            "R": lambda: s.stop() if s.mode == "recording" else self._record(),
+            "R": lambda: s.stop() if s.view().mode == "recording" else self._record(),
             "P": self.push,
             "G": lambda: self.set_drag_target("Hand" if self.drag_target == "Goal" else "Goal"),
             "V": self.reset_view,
@@ -660,7 +691,7 @@ class AppUI:
             raise InputError(f"Unknown drag target {target!r}; choose one of {', '.join(_DRAG_TARGETS)}")
         self._drag_target = target
         self._show_handles()
-        if target == "Goal" and self.session.skill is None:
+        if target == "Goal" and self.session.view().skill is None:
             return self.session.notify("info", "Train a skill first: the goal is where a skill ends")
         return None
 
@@ -670,11 +701,11 @@ class AppUI:
         Recording drags the hand; a playback moves the hand itself, so only the goal can be
         dragged; otherwise the Drag choice decides (the goal exists only once a skill is trained).
         """
-        s = self.session
-        mode = s.mode
+        v = self.session.view()
+        mode = v.mode
         if mode == "recording":
             return True, False
-        has_goal = s.skill is not None and s.goal_p is not None
+        has_goal = v.skill is not None and v.goal is not None
         if mode == "playing":
             return False, has_goal
         if mode == "training":
@@ -699,23 +730,23 @@ class AppUI:
             config.GOAL_ANGLE.check(v, f"The goal {axis} angle")
             for v, axis in zip(self.goal_rpy.value, ("roll", "pitch", "yaw"))
         ]
-        if self.session.skill is None:
+        if self.session.view().skill is None:
             return self.session.notify("info", "Train a skill first: the goal is where a skill ends")
         notice = self.session.set_goal(p, rpy_deg_to_quat(np.array(rpy)))
         self._move_goal_handle()
         return notice
 
-    def _show_goal_in_fields(self) -> None:
+    def _show_goal_in_fields(self, goal: tuple[np.ndarray, np.ndarray] | None) -> None:
         """The goal fields follow the goal (dragged, preset or reset), rounded as the fields show."""
-        s = self.session
-        if s.goal_p is None:
+        if goal is None:
             return
-        key = (tuple(np.round(s.goal_p, 4)), tuple(np.round(s.goal_q, 4)))
+        goal_p, goal_q = goal
+        key = (tuple(np.round(goal_p, 4)), tuple(np.round(goal_q, 4)))
         if key == self._goal_fields_key:
             return
         self._goal_fields_key = key
-        self.goal_pos.value = tuple(float(v) for v in np.round(s.goal_p, 3))
-        self.goal_rpy.value = tuple(float(v) for v in np.round(quat_to_rpy_deg(s.goal_q), 1))
+        self.goal_pos.value = tuple(float(v) for v in np.round(goal_p, 3))
+        self.goal_rpy.value = tuple(float(v) for v in np.round(quat_to_rpy_deg(goal_q), 1))
 
     # ================================================================================= handles
     def _build_handles(self) -> None:
@@ -725,7 +756,7 @@ class AppUI:
         self.hand_handle = sc.add_transform_controls(
             "/hand_handle", scale=0.2, line_width=4.0, position=p, wxyz=q, depth_test=False, opacity=0.9
         )
-        gp, gq = (s.goal_p, s.goal_q) if s.goal_p is not None else self._default_goal()
+        gp, gq = self._view.goal or self._default_goal()
         # Large arrows and rings: grabbed at the first try on a projector.
         self.goal_handle = sc.add_transform_controls(
             "/goal_handle",
@@ -799,20 +830,19 @@ class AppUI:
             return demos[0].p[-1], demos[0].q[-1]
         return self.session.hand_pose()
 
-    def _move_goal_handle(self) -> None:
-        s = self.session
-        if s.goal_p is not None:
-            self.goal_handle.position = s.goal_p
-            self.goal_handle.wxyz = s.goal_q
+    def _move_goal_handle(self, goal: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """Put the goal handle at ``goal`` (default: the session's goal now), if there is one."""
+        goal = goal or self.session.view().goal
+        if goal is not None:
+            self.goal_handle.position, self.goal_handle.wxyz = goal
 
     # =========================================================================== per frame
     def on_frame(self, fr: Frame) -> None:
         """Called by the simulation loop (its thread) after each frame's physics."""
-        s = self.session
         with self.server.atomic():
             self.scene.update_robot(fr.joint_config, fr.ee_p, fr.ee_q)
             self.scene.update_hand_ellipsoid(
-                fr.ee_p, fr.K_p if self.cb_ellipsoids.value else None, s.train_params["k_p_goal"]
+                fr.ee_p, fr.K_p if self.cb_ellipsoids.value else None, self._view.train_params["k_p_goal"]
             )
             self.scene.update_push(fr.ee_p, fr.push_force)
             if fr.mode != self._shown_mode:
@@ -827,10 +857,10 @@ class AppUI:
                 if not self._dragging_handle:
                     self.hand_handle.position = fr.ee_p
                     self.hand_handle.wxyz = fr.ee_q
-            elif s.handle_version != self._seen_handle_version:
-                self._seen_handle_version = s.handle_version
-                self.hand_handle.position = s.handle_p
-                self.hand_handle.wxyz = s.handle_q
+            elif fr.handle_version != self._seen_handle_version and fr.handle_p is not None:
+                self._seen_handle_version = fr.handle_version
+                self.hand_handle.position = fr.handle_p
+                self.hand_handle.wxyz = fr.handle_q
             if self.teaching.data is not None and fr.mode == "playing":
                 x = fr.ee_p if self.teaching.data.part == "position" else fr.ee_q
                 self.teaching.update_state(x)
@@ -840,32 +870,31 @@ class AppUI:
         now = time.perf_counter()
         if now - self._last_slow > 0.1:
             self._last_slow = now
-            fr.trace = s.trace_arrays()
+            fr.trace = self.session.trace_arrays()
             self._slow_refresh(fr)
             if now - self._last_plot > 0.5 and fr.trace is not None:
                 self._last_plot = now
                 self._update_plots(fr.trace)
 
     def _slow_refresh(self, fr: Frame) -> None:
-        s = self.session
+        v = self._view = self.session.view()
         with self.server.atomic():
             # status box
-            rt = s.measured_realtime_factor()
-            fps = s.measured_frame_rate()
-            activity, progress = s.activity()
+            rt, fps = v.realtime_factor, v.frame_rate
+            activity, progress = v.activity, v.progress
             self.progress.visible = progress is not None
             if progress is not None:
                 self.progress.value = 100.0 * progress
-            mode = s.mode + (" (paused)" if s.paused else "")
+            mode = v.mode + (" (paused)" if v.paused else "")
             extra = (f" — {activity}" if activity else "") + (
                 f" · scene {fps:.0f} Hz, simulation {rt:.2f}x real time, t = {fr.sim_time:.1f} s"
             )
-            self.status_md.content = _status_box(s.status, mode, extra)
-            pause_label = "Resume" if s.paused else "Pause"
+            self.status_md.content = _status_box(v.status, mode, extra)
+            pause_label = "Resume" if v.paused else "Pause"
             if self.btn_pause.label != pause_label:
                 self.btn_pause.label = pause_label
-                self.btn_pause.icon = viser.Icon.PLAYER_PLAY if s.paused else viser.Icon.PLAYER_PAUSE
-            last = list(s.notices)[-8:]
+                self.btn_pause.icon = viser.Icon.PLAYER_PLAY if v.paused else viser.Icon.PLAYER_PAUSE
+            last = v.notices[-8:]
             marks = {"info": "ℹ️", "success": "✅", "warning": "⚠️", "error": "❌"}
             self.log_md.content = "\n\n".join(
                 f"{marks[n.level]} {time.strftime('%H:%M:%S', time.localtime(n.wall_time))} {md(n.text)}"
@@ -881,17 +910,17 @@ class AppUI:
             else:
                 self.scene.draw_path("desired", None, (0, 0, 0))
                 self.scene.draw_path("executed", None, (0, 0, 0))
-            if s.goal_p is not None and not self._dragging_goal:
+            if v.goal is not None and not self._dragging_goal:
                 gp = self.goal_handle.position
-                if np.linalg.norm(np.asarray(gp) - s.goal_p) > 1e-9:
-                    self._move_goal_handle()
-                self._show_goal_in_fields()
-            self.scene.draw_goal(None if s.goal_p is None else (s.goal_p, s.goal_q), s.learned_goal)
+                if np.linalg.norm(np.asarray(gp) - v.goal[0]) > 1e-9:
+                    self._move_goal_handle(v.goal)
+                self._show_goal_in_fields(v.goal)
+            self.scene.draw_goal(v.goal, v.learned_goal)
         if fr.revision != self._seen_revision:
             self._seen_revision = fr.revision
-            self._refresh_lists()
-        self._refresh_prediction()
-        self._refresh_teaching()
+            self._refresh_lists(v)
+        self._refresh_prediction(v)
+        self._refresh_teaching(v)
 
     def _stiffness_numbers(self, fr: Frame) -> str:
         """The stiffness commanded at the hand now, in words, for the legend."""
@@ -900,19 +929,15 @@ class AppUI:
         lam = np.linalg.eigvalsh(0.5 * (fr.K_p + fr.K_p.T))[::-1]
         return f"At the hand now: {lam[0]:.0f} / {lam[1]:.0f} / {lam[2]:.0f} N/m (stiffest / middle / softest)."
 
-    def _refresh_lists(self) -> None:
-        s = self.session
-        with s.lock:
-            demos = list(s.demos)
-            skill = s.skill
-            report = dict(s.report)
-            options = s.start_options()
-            records = list(s.skill_records)
-            in_memory = s.skill_record
-        self._uid_of_label = self._labels(demos)
+    def _refresh_lists(self, v: SessionView | None = None) -> None:
+        v = v or self.session.view()
+        demos, skill, report, records, in_memory = v.demos, v.skill, v.report, v.skill_records, v.skill_record
+        self._start_of_label = self._start_labels(v)
+        options = list(self._start_of_label)
+        self._uid_of_label = self._labels(demos, v.unsaved)
         labels = list(self._uid_of_label) or ["(none)"]
-        self.btn_save_again.visible = bool(s.unsaved)
-        self.btn_undo.visible = bool(s.deleted)
+        self.btn_save_again.visible = bool(v.unsaved)
+        self.btn_undo.visible = v.can_undo_delete
         self._show_handles()
         if tuple(self.demo_dd.options) != tuple(labels):
             current = self.demo_dd.value
@@ -920,14 +945,15 @@ class AppUI:
             if current in labels:
                 self.demo_dd.value = current
         if tuple(self.start_dd.options) != tuple(options):
-            cur = self.start_dd.value
+            # The chosen start stays chosen when its label changes (its demo renamed).
+            chosen = start_label(v.start_choice, demos) if v.start_choice in v.start_options else None
             self.start_dd.options = options
-            self.start_dd.value = cur if cur in options else options[0]
+            self.start_dd.value = chosen if chosen in options else options[0]
         rows = ["| demo | samples | s | |", "|---|---|---|---|"]
         for i, d in enumerate(demos):
             r, g, b = PALETTE[i % len(PALETTE)]
             dot = f'<span style="color:rgb({r},{g},{b})">●</span>'
-            state = ", ".join(x for x, on in (("not saved", d.uid in s.unsaved), ("hidden", d.hidden)) if on)
+            state = ", ".join(x for x, on in (("not saved", d.uid in v.unsaved), ("hidden", d.hidden)) if on)
             rows.append(f"| {dot} {md(d.name)} | {d.n_samples} | {d.duration:.1f} | {state} |")
         self.demos_md.content = "\n".join(rows) if demos else "*No demos: press Record and drag the hand.*"
         colors = {d.uid: PALETTE[i % len(PALETTE)] for i, d in enumerate(demos)}
@@ -950,26 +976,25 @@ class AppUI:
             chosen = [label for label, uid in self._skill_uid_of_label.items() if uid == chosen_uid]
             in_use = [label for label, uid in self._skill_uid_of_label.items() if uid == in_use_uid]
             self.skill_dd.value = (chosen or in_use or skill_labels)[0]
-        if s.goal_p is None and not self._dragging_goal:
+        if v.goal is None and not self._dragging_goal:
             gp, gq = self._default_goal()
             self.goal_handle.position, self.goal_handle.wxyz = gp, gq
 
     # ------------------------------------------------------------------ prediction & ellipsoids
-    def _refresh_prediction(self) -> None:
+    def _refresh_prediction(self, v: SessionView | None = None) -> None:
         """Predicted path from the chosen start to the (possibly switched) goal, with ellipsoids."""
+        v = v or self.session.view()
         s = self.session
-        with s.lock:
-            skill = s.skill
-            key = (
-                id(skill),
-                None if s.goal_p is None else tuple(np.round(s.goal_p, 4)),
-                None if s.goal_q is None else tuple(np.round(s.goal_q, 4)),
-                s.start_choice,
-                bool(self.cb_ellipsoids.value),
-            )
-            start = s.start_pose(s.start_choice) if skill is not None else None
-        k_ref = s.train_params["k_p_goal"]
-        if skill is None:
+        skill, start = v.skill, v.start_pose
+        key = (
+            id(skill),
+            None if v.goal is None else tuple(np.round(v.goal[0], 4)),
+            None if v.goal is None else tuple(np.round(v.goal[1], 4)),
+            v.start_choice,
+            bool(self.cb_ellipsoids.value),
+        )
+        k_ref = v.train_params["k_p_goal"]
+        if skill is None or start is None:
             self.scene.draw_path("predicted", None, (0, 0, 0))
             self.scene.draw_ellipsoids(None, None, k_ref)
             return
@@ -995,11 +1020,9 @@ class AppUI:
         threading.Thread(target=work, name="sdsrm-predict", daemon=True).start()
 
     # --------------------------------------------------------------------------- teaching view
-    def _refresh_teaching(self) -> None:
-        s = self.session
-        with s.lock:
-            skill = s.skill
-            prepared = s.skill_demos_prepared
+    def _refresh_teaching(self, v: SessionView | None = None) -> None:
+        v = v or self.session.view()
+        skill, prepared = v.skill, v.skill_demos_prepared
         part = self.teach_dd.value
         key = (id(skill), part)
         if key == self._teaching_key:
@@ -1018,17 +1041,14 @@ class AppUI:
             self.teaching.show_empty("This skill exposes no SDS-RM model to show")
             self.teach_md.content = "*The trained skill does not expose its SDS-RM models.*"
             return
-        self.teaching.show(data, int(s.train_params["n_components"]), self._skill_demo_colors())
-        self.teach_md.content = EXPLANATION.format(
-            part=part, unit=data.unit, gain=data.gain, k=int(s.train_params["n_components"])
-        )
+        k = int(v.train_params["n_components"])
+        self.teaching.show(data, k, self._skill_demo_colors(v))
+        self.teach_md.content = EXPLANATION.format(part=part, unit=data.unit, gain=data.gain, k=k)
 
-    def _skill_demo_colors(self) -> list[tuple[int, int, int]] | None:
+    def _skill_demo_colors(self, v: SessionView) -> list[tuple[int, int, int]] | None:
         """The demo list's colour of each demo the skill in memory was trained on, in order."""
-        s = self.session
-        with s.lock:
-            record = s.skill_record
-            index = {d.uid: i for i, d in enumerate(s.demos)}
+        record = v.skill_record
+        index = {d.uid: i for i, d in enumerate(v.demos)}
         if record is None:
             return None
         return [PALETTE[index[d.uid] % len(PALETTE)] if d.uid in index else (128, 128, 128) for d in record.demos]
