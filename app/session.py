@@ -116,7 +116,7 @@ class Session:
         Where demos live on disk; loaded at construction.
     sim : SimLike
         The simulation (see :class:`app.simlink.SimLink`); also needs ``step()``, ``dt``,
-        ``joint_config()`` and ``push(force, duration)``.
+        ``link_poses()`` and ``push(force, duration)``.
     skill_factory : callable, optional
         Builds the learner; default :func:`app.training.default_skill_factory`.
     record_rate : float
@@ -1017,7 +1017,7 @@ class Session:
             d = pb.desired if pb is not None else None
             return Frame(
                 sim_time=self.sim.time,
-                joint_config=np.array(self.sim.joint_config()),
+                link_poses=self.sim.link_poses(),
                 ee_p=np.array(p),
                 ee_q=np.array(q),
                 mode=self.mode,

@@ -6,7 +6,6 @@ interface, so tests can use a fast stand-in; :class:`SimLink` provides it for th
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -40,6 +39,7 @@ class SimLink:
 
         self.dt = float(TIMESTEP)
         self.ready_q = np.array(TASK_READY_Q if ready_q is None else ready_q, dtype=float)
+        self._links = sim.link_names
         self.reset()
 
     @property
@@ -76,13 +76,10 @@ class SimLink:
         """External force (N) at the hand for ``duration`` seconds."""
         self.sim.apply_push(force, duration)
 
-    def link_poses(self, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
-        """Poses of the URDF links ``names``: positions (n, 3), orientations (n, 4) ``(w, x, y, z)``."""
-        return self.sim.link_poses(names)
-
-    def joint_config(self) -> np.ndarray:
-        """The 8 actuated URDF joint positions, for ``ViserUrdf.update_cfg``."""
-        return self.sim.joint_positions()
+    def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Every URDF link's pose: name -> (position (3,), orientation (4,) ``(w, x, y, z)``)."""
+        p, q = self.sim.link_poses(self._links)
+        return {name: (pi, qi) for name, pi, qi in zip(self._links, p, q)}
 
     def reset(self) -> None:
         """Back to the ready configuration, holding the hand there."""

@@ -27,7 +27,7 @@ class Frame:
     """A consistent snapshot of what the scene draws, taken under the lock."""
 
     sim_time: float
-    joint_config: np.ndarray
+    link_poses: dict[str, tuple[np.ndarray, np.ndarray]]  # URDF link -> (position (3,), (w, x, y, z))
     ee_p: np.ndarray
     ee_q: np.ndarray
     mode: Mode

@@ -192,6 +192,11 @@ class PandaSim:
             ids = [self._body_id(name) for name in names]
             return self.data.xpos[ids].copy(), self.data.xquat[ids].copy()
 
+    @property
+    def link_names(self) -> list[str]:
+        """The URDF links the model has (MuJoCo's bodies but the world), in model order."""
+        return [mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(1, self.model.nbody)]
+
     def _body_id(self, name: str) -> int:
         body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
         if body < 0:

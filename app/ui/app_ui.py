@@ -840,7 +840,7 @@ class AppUI:
     def on_frame(self, fr: Frame) -> None:
         """Called by the simulation loop (its thread) after each frame's physics."""
         with self.server.atomic():
-            self.scene.update_robot(fr.joint_config, fr.ee_p, fr.ee_q)
+            self.scene.update_robot(fr.link_poses, fr.ee_p, fr.ee_q)
             self.scene.update_hand_ellipsoid(
                 fr.ee_p, fr.K_p if self.cb_ellipsoids.value else None, self._view.train_params["k_p_goal"]
             )

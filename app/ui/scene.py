@@ -7,12 +7,12 @@
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import trimesh
 import viser
-from viser.extras import ViserUrdf
 
 from app.storage import Demo
 from sdsrm.manifolds import quat_from_matrix, quat_multiply, quat_to_matrix
@@ -80,59 +80,49 @@ def polyline_segments(points: np.ndarray) -> np.ndarray:
     return np.stack([pts[:-1], pts[1:]], axis=1)
 
 
-def _axis_angle_wxyz(axis: np.ndarray, angle: float) -> np.ndarray:
-    half = 0.5 * angle
-    return np.concatenate([[np.cos(half)], np.sin(half) * axis])
+class RobotMeshes:
+    """The Panda's visual meshes in the scene, one frame per URDF link, posed as the simulation says.
 
+    The meshes come from the URDF (``urdf.scene``: each visual geometry under its link, at its
+    visual origin); every frame each link's frame is set to the pose the simulation has for
+    it (:meth:`app.simlink.SimLink.link_poses`), so the browser shows exactly the simulated arm
+    and no forward kinematics is computed twice.
 
-class RobotPoser:
-    """Moves a :class:`viser.extras.ViserUrdf` from joint positions, fast.
-
-    ``ViserUrdf.update_cfg`` recomputes the whole kinematic tree with yourdfpy (~3 ms); here
-    each moving joint's frame is set from its origin and its own motion only (~0.3 ms), which
-    keeps the scene at its frame rate. Falls back to ``update_cfg`` if the URDF handle does not
-    expose its joint frames.
+    Parameters
+    ----------
+    server : viser.ViserServer
+    urdf : yourdfpy.URDF
+        Loaded with its visual meshes (see :func:`app.sim.load_visual_urdf`).
+    root : str
+        Scene node under which the links are added.
     """
 
-    def __init__(self, robot: ViserUrdf, urdf: Any) -> None:
-        self.robot = robot
-        self._names = list(urdf.actuated_joint_names)
-        self._items: list[tuple[Any, Any, np.ndarray, np.ndarray, np.ndarray]] = []
-        joints = getattr(robot, "_joint_map_values", None)
-        frames = getattr(robot, "_joint_frames", None)
-        robot.update_cfg(np.zeros(len(self._names)))
-        if joints is None or frames is None:
-            self._items = []
-            self._fallback = True
-            return
-        self._fallback = False
-        for joint, frame in zip(joints, frames):
-            if joint.type == "fixed":
-                continue
-            origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, float)
-            axis = np.asarray(joint.axis if joint.axis is not None else [1.0, 0.0, 0.0], float)
-            axis = axis / np.linalg.norm(axis)
-            self._items.append((joint, frame, origin[:3, 3].copy(), quat_from_matrix(origin[:3, :3]), axis))
-
-    def update(self, config: np.ndarray) -> None:
-        """Joint positions in the URDF's actuated order (mimic joints follow)."""
-        if self._fallback:
-            self.robot.update_cfg(config)
-            return
-        values = dict(zip(self._names, np.asarray(config, float)))
-        for joint, frame, pos, rot, axis in self._items:
-            if joint.mimic is not None:
-                q = values.get(joint.mimic.joint, 0.0) * float(joint.mimic.multiplier or 1.0) + float(
-                    joint.mimic.offset or 0.0
+    def __init__(self, server: viser.ViserServer, urdf: Any, root: str = "/robot") -> None:
+        graph = urdf.scene.graph
+        by_link: dict[str, list[str]] = {}
+        for node in graph.nodes_geometry:
+            by_link.setdefault(graph.transforms.parents[node], []).append(node)
+        #: the links drawn, in the order :meth:`update` expects their poses
+        self.links = [name for name in urdf.link_map if name in by_link]
+        self.frames = []
+        for link in self.links:
+            frame = server.scene.add_frame(f"{root}/{link}", show_axes=False)
+            for node in by_link[link]:
+                local, geometry = graph.get(frame_to=node, frame_from=link)
+                server.scene.add_mesh_trimesh(
+                    f"{root}/{link}/{node}",
+                    urdf.scene.geometry[geometry],
+                    wxyz=quat_from_matrix(local[:3, :3]),
+                    position=local[:3, 3],
                 )
-            else:
-                q = values.get(joint.name, 0.0)
-            if joint.type in ("revolute", "continuous"):
-                frame.position = pos
-                frame.wxyz = quat_multiply(rot, _axis_angle_wxyz(axis, q))
-            elif joint.type == "prismatic":
-                frame.position = pos + quat_to_matrix(rot) @ (axis * q)
-                frame.wxyz = rot
+            self.frames.append(frame)
+
+    def update(self, poses: Mapping[str, tuple[np.ndarray, np.ndarray]]) -> None:
+        """Link poses, name -> (position (3,), orientation (4,) ``(w, x, y, z)``); links not given stay."""
+        for link, frame in zip(self.links, self.frames):
+            pose = poses.get(link)
+            if pose is not None:
+                frame.position, frame.wxyz = pose
 
 
 class SceneView:
@@ -151,8 +141,7 @@ class SceneView:
         self.server = server
         sc = server.scene
         sc.set_up_direction("+z")
-        self.robot = ViserUrdf(server, urdf, root_node_name="/robot")
-        self.poser = RobotPoser(self.robot, urdf)
+        self.robot = RobotMeshes(server, urdf)
         self._attached: list[tuple[Any, Any]] = []
         for obj in objects:
             self._add_object(obj)
@@ -239,9 +228,11 @@ class SceneView:
             self._attached.append((h, obj))
 
     # ------------------------------------------------------------------------------ per frame
-    def update_robot(self, joint_config: np.ndarray, ee_p: np.ndarray, ee_q: np.ndarray) -> None:
-        """Move the Panda and everything attached to its hand."""
-        self.poser.update(np.asarray(joint_config, float))
+    def update_robot(
+        self, link_poses: Mapping[str, tuple[np.ndarray, np.ndarray]], ee_p: np.ndarray, ee_q: np.ndarray
+    ) -> None:
+        """Move the Panda (each link to its pose, by URDF link name) and what its hand holds."""
+        self.robot.update(link_poses)
         self.hand_frame.position = ee_p
         self.hand_frame.wxyz = ee_q
         for h, obj in self._attached:

@@ -18,7 +18,7 @@ from app.ui.scene import PALETTE, polyline_segments
 
 #: Where the teaching view's origin (the goal of its chart) sits in the robot scene (beyond the
 #: Panda's reach of 0.85 m), and its half size (m).
-ORIGIN = np.array([0.55, -1.0, 0.45])
+ORIGIN = np.array([0.0, -0.8, 0.42])
 HALF_SIZE = 0.2
 
 

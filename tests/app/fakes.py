@@ -66,8 +66,8 @@ class FakeSim:
             self.time += self.dt
             self.n_steps += 1
 
-    def joint_config(self):
-        return self.qpos.copy()
+    def link_poses(self):
+        return {"hand": (self.p.copy(), self.q.copy())}  # a robot of one link: the hand
 
     def reset(self) -> None:
         self.time = 0.0

@@ -24,26 +24,28 @@ def test_polyline_segments():
     assert polyline_segments(np.zeros((1, 3))).shape == (1, 2, 3)
 
 
-def test_fast_robot_poser_matches_viser_urdf():
+def test_the_robot_is_drawn_link_by_link_where_the_simulation_has_it():
     viser = pytest.importorskip("viser")
-    from viser.extras import ViserUrdf
 
     from app.screenshot import free_port
     from app.sim import load_visual_urdf
-    from app.ui.scene import RobotPoser
+    from app.simlink import SimLink
+    from app.ui.scene import RobotMeshes
 
     urdf = load_visual_urdf()
+    sim = SimLink()
     server = viser.ViserServer(port=free_port(), verbose=False)
     try:
-        robot = ViserUrdf(server, urdf, root_node_name="/robot")
-        poser = RobotPoser(robot, urdf)
-        cfg = np.array([0.3, -0.5, 0.2, -2.0, 0.4, 1.5, 0.7, 0.02])
-        poser.update(cfg)
-        fast = [(f.position.copy(), f.wxyz.copy()) for f in robot._joint_frames]
-        robot.update_cfg(cfg)
-        ref = [(f.position.copy(), f.wxyz.copy()) for f in robot._joint_frames]
-        for (pa, qa), (pb, qb) in zip(fast, ref):
-            np.testing.assert_allclose(pa, pb, atol=1e-12)
-            assert min(np.abs(qa - qb).max(), np.abs(qa + qb).max()) < 1e-12
+        robot = RobotMeshes(server, urdf)
+        assert robot.links == [name for name, link in urdf.link_map.items() if link.visuals]
+        poses = sim.link_poses()
+        assert set(robot.links) <= set(poses)  # every drawn link is simulated
+        robot.update(poses)
+        for link, frame in zip(robot.links, robot.frames):
+            np.testing.assert_allclose(frame.position, poses[link][0])
+            np.testing.assert_allclose(frame.wxyz, poses[link][1])
+        before = robot.frames[0].position.copy()
+        robot.update({})  # links not given stay where they are
+        np.testing.assert_allclose(robot.frames[0].position, before)
     finally:
         server.stop()
