@@ -1,14 +1,13 @@
-"""The SDS-RM teaching app: record, train and replay skills on a simulated Panda in the browser.
+"""The robot side of sdsrm: a simulated Franka Panda, the paper's robot experiments, and the
+teaching app in the browser. Three layers, each a package:
 
-The logic lives in plain classes that tests drive without a browser:
+- :mod:`app.robot`        the robot runtime: the Panda built from one URDF for MuJoCo and the
+  browser, the Cartesian impedance controller, the simulation, the demonstration recorder and
+  the one skill runner that steps any skill at its rate with feedback (no viser)
+- :mod:`app.experiments`  the paper's robot experiments on that runtime (``sdsrm-sim``)
+- :mod:`app.teaching`     the teaching app (``sdsrm-app``): plain classes tests drive without a
+  browser (demos on disk, saved skills, recording, training, playback, the session and its
+  modes) and the thin Viser layer :mod:`app.teaching.ui`
 
-- :mod:`app.storage`   demonstrations on disk (atomic, one file per demo, never overwritten)
-- :mod:`app.skills`    trained skills on disk (model file, description with copies of its demos)
-- :mod:`app.recorder`  kinesthetic-style sampling of the simulated end-effector pose
-- :mod:`app.training`  a background training job around :class:`sdsrm.skill.PoseSkill`
-- :mod:`app.playback`  the learned skill driving the simulated Panda under impedance control
-- :mod:`app.session`   the shared, thread-safe app state and the real-time simulation loop
-
-:mod:`app.ui` is the thin Viser layer on top, and :mod:`app.main` is the ``sdsrm-app`` command.
 Quaternions are ``(w, x, y, z)`` everywhere.
 """

@@ -1,6 +1,6 @@
 """``python -m app``: start the teaching app (same as ``sdsrm-app``)."""
 
-from app.main import main
+from app.teaching.main import main
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -7,7 +7,7 @@ velocity and stiffness for an impedance controller, and converges to a switched 
 
 import numpy as np
 
-from app.sim.stacking import make_stacking_demos
+from app.experiments.stacking import make_stacking_demos
 from sdsrm.skill import PoseSkill
 
 positions, orientations, dt = make_stacking_demos()

@@ -1,6 +1,6 @@
 """Fast stand-ins for the simulation and the learner, following their interfaces.
 
-:class:`FakeSim` follows the :class:`app.playback.SimLike` protocol with first-order tracking
+:class:`FakeSim` follows the :class:`app.teaching.playback.SimLike` protocol with first-order tracking
 of the commanded pose; :class:`FakeSkill` follows the ``sdsrm.skill.PoseSkill`` contract with
 a linear dynamical system that converges to the goal. Both are only for tests of the app's logic.
 """

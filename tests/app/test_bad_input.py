@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 from fakes import GOAL_P, GOAL_Q
 
-from app.config import InputError
-from app.main import build_app, default_demos
-from app.screenshot import free_port
-from app.storage import bundle_to_bytes, demo_to_dict
+from app.teaching.config import InputError
+from app.teaching.main import build_app, default_demos
+from app.teaching.screenshot import free_port
+from app.teaching.storage import bundle_to_bytes, demo_to_dict
 
 
 def _json(obj: Any) -> bytes:

@@ -5,9 +5,9 @@ import threading
 import numpy as np
 import pytest
 
-from app.demos import DemoLibrary
-from app.notices import MessageLog
-from app.storage import Demo, DemoStore, bundle_to_bytes
+from app.teaching.demos import DemoLibrary
+from app.teaching.notices import MessageLog
+from app.teaching.storage import Demo, DemoStore, bundle_to_bytes
 
 
 def _demo(name="d", shift=0.0, n=20):

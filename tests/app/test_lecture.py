@@ -11,9 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_session import make_session, record
 
-from app.recorder import Recorder
-from app.session import DEMONSTRATED_GOAL, Mark, demo_end_spread
-from app.storage import Demo
+from app.teaching.recorder import Recorder
+from app.teaching.session import DEMONSTRATED_GOAL, Mark, demo_end_spread
+from app.teaching.storage import Demo
 
 
 def trained(tmp_path, **kw):
@@ -106,7 +106,7 @@ def test_pushes_and_goal_changes_are_marked_for_the_plots(tmp_path):
 
 
 def test_mark_series_shows_push_and_goal_steps():
-    from app.ui.app_ui import mark_series
+    from app.teaching.ui.app_ui import mark_series
 
     t = np.linspace(0.0, 4.0, 41)
     push, goal = mark_series(t, [Mark(1.0, "push", 30.0), Mark(2.0, "goal", 0.05)], 0.5)
@@ -115,7 +115,7 @@ def test_mark_series_shows_push_and_goal_steps():
 
 
 def test_the_push_arrow_stays_long_enough_to_be_seen(tmp_path):
-    from app import config
+    from app.teaching import config
 
     s = trained(tmp_path)
     s.push(np.array([30.0, 0.0, 0.0]), duration=0.1)
@@ -229,7 +229,7 @@ def test_the_trace_keeps_the_start_of_a_long_playback(tmp_path):
 @settings(max_examples=60, deadline=None)
 @given(st.floats(-179, 179), st.floats(-89, 89), st.floats(-179, 179))
 def test_roll_pitch_yaw_fields_round_trip(roll, pitch, yaw):
-    from app.ui.app_ui import quat_to_rpy_deg, rpy_deg_to_quat
+    from app.teaching.ui.app_ui import quat_to_rpy_deg, rpy_deg_to_quat
 
     q = rpy_deg_to_quat(np.array([roll, pitch, yaw]))
     assert np.linalg.norm(q) == pytest.approx(1.0)
@@ -238,7 +238,7 @@ def test_roll_pitch_yaw_fields_round_trip(roll, pitch, yaw):
 
 
 def test_roll_is_about_x_first():
-    from app.ui.app_ui import rpy_deg_to_quat
+    from app.teaching.ui.app_ui import rpy_deg_to_quat
 
     np.testing.assert_allclose(rpy_deg_to_quat(np.array([90.0, 0.0, 0.0])), [np.sqrt(0.5), np.sqrt(0.5), 0, 0])
     np.testing.assert_allclose(rpy_deg_to_quat(np.array([0.0, 0.0, 90.0])), [np.sqrt(0.5), 0, 0, np.sqrt(0.5)])
@@ -247,8 +247,8 @@ def test_roll_is_about_x_first():
 # ------------------------------------------------------------------------------ the GUI layer
 @pytest.fixture
 def app(tmp_path):
-    from app.main import build_app
-    from app.screenshot import free_port
+    from app.teaching.main import build_app
+    from app.teaching.screenshot import free_port
 
     a = build_app(tmp_path, port=free_port(), start_loop=False)
     a.session.auto_play = False
@@ -292,7 +292,7 @@ def test_one_handle_at_a_time(app):
 
 
 def test_goal_fields_follow_the_goal_and_set_it(app):
-    from app.ui.app_ui import quat_to_rpy_deg
+    from app.teaching.ui.app_ui import quat_to_rpy_deg
 
     s, ui = app.session, app.ui
     _train(app)
@@ -320,7 +320,7 @@ def test_the_paper_racks_are_goal_presets(app):
 
 
 def test_shortcuts_do_what_the_list_says(app):
-    from app.ui.app_ui import SHORTCUTS
+    from app.teaching.ui.app_ui import SHORTCUTS
 
     s, ui = app.session, app.ui
     assert {key for key, _, _ in SHORTCUTS} == {"space", "R", "P", "G", "V"}

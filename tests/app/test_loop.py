@@ -3,7 +3,7 @@
 import threading
 import time
 
-from app.loop import RealtimeLoop
+from app.teaching.loop import RealtimeLoop
 
 
 class Clock:

@@ -3,9 +3,9 @@
 import pytest
 from bounds import JOB_S
 
-from app.main import build_app, main
-from app.screenshot import free_port
-from app.text import md
+from app.teaching.main import build_app, main
+from app.teaching.screenshot import free_port
+from app.teaching.text import md
 
 
 def test_help_exits_cleanly(capsys):
@@ -74,7 +74,7 @@ def test_status_file_reports_state_and_goes_away(tmp_path):
 
 
 def test_the_drilling_task_has_its_own_scene_and_demos(tmp_path, capsys):
-    from app.sim import DRILL_GOAL_P
+    from app.robot import DRILL_GOAL_P
 
     app = build_app(tmp_path, port=free_port(), start_loop=False, task="drill")
     try:

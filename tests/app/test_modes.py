@@ -3,7 +3,8 @@
 import numpy as np
 from fakes import GOAL_P, GOAL_Q, FakeSim, FakeSkill
 
-from app.modes import (
+from app.robot.defaults import RUNTIME
+from app.teaching.modes import (
     FIRST_DEMO_START,
     HAND_START,
     START_WORDS,
@@ -15,10 +16,9 @@ from app.modes import (
     StartChoice,
     TrainingMode,
 )
-from app.playback import Playback
-from app.recorder import Recorder
-from app.sim.defaults import RUNTIME
-from app.training import TrainingJob
+from app.teaching.playback import Playback
+from app.teaching.recorder import Recorder
+from app.teaching.training import TrainingJob
 
 
 def _jog(sim):

@@ -7,11 +7,11 @@ pytest.importorskip("sdsrm.skill", reason="sdsrm.skill is not importable")
 
 from bounds import JOB_S  # noqa: E402
 
-from app.main import default_demos  # noqa: E402
-from app.session import Session  # noqa: E402
-from app.sim import STACK_MOVED_GOAL_P  # noqa: E402
-from app.simlink import SimLink  # noqa: E402
-from app.storage import DemoStore  # noqa: E402
+from app.robot import STACK_MOVED_GOAL_P  # noqa: E402
+from app.robot.simlink import SimLink  # noqa: E402
+from app.teaching.main import default_demos  # noqa: E402
+from app.teaching.session import Session  # noqa: E402
+from app.teaching.storage import DemoStore  # noqa: E402
 from sdsrm.manifolds import quat_angle  # noqa: E402
 
 GOAL_P = np.array([0.474, 0.185, 0.155])
@@ -37,7 +37,7 @@ def test_default_demos_reach_the_stacking_pose():
     demos = default_demos()
     assert len(demos) == 3
     starts = np.array([d.p[0] for d in demos])
-    # app.sim.stacking.NOMINAL_STARTS, jittered: at least 11 cm apart
+    # app.experiments.stacking.NOMINAL_STARTS, jittered: at least 11 cm apart
     assert np.min(np.linalg.norm(starts[:, None] - starts[None], axis=2) + 10 * np.eye(3)) > 0.10
     q_g = np.array([-0.520, 0.542, 0.442, 0.491]) / np.linalg.norm([-0.520, 0.542, 0.442, 0.491])
     for d in demos:
@@ -100,7 +100,7 @@ def test_kinesthetic_recording_on_the_sim(tmp_path):
 def test_negated_quaternion_demos_take_the_short_way(tmp_path):
     """q and -q are one rotation: demos stored as -q (one of them flipping sign half way) train the
     same skill, and the hand turns the short way to the goal."""
-    from app.storage import bundle_to_bytes
+    from app.teaching.storage import bundle_to_bytes
 
     demos = default_demos()
     flipped = [d.copy(q=-d.q) for d in demos]

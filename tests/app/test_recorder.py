@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from app.recorder import Recorder, RecordingTooShort
+from app.teaching.recorder import Recorder, RecordingTooShort
 
 Q = np.array([1.0, 0.0, 0.0, 0.0])
 

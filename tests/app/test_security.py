@@ -17,11 +17,11 @@ from bounds import JOB_S
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
-from app.main import build_app, default_demos
-from app.origin import allowed_origins, normalise_origin, origin_allowed
-from app.screenshot import free_port
-from app.storage import MAX_DEMOS_PER_BUNDLE, MAX_FILE_BYTES, MAX_SAMPLES, bundle_to_bytes, demo_to_dict
-from app.text import html_text, md
+from app.teaching.main import build_app, default_demos
+from app.teaching.origin import allowed_origins, normalise_origin, origin_allowed
+from app.teaching.screenshot import free_port
+from app.teaching.storage import MAX_DEMOS_PER_BUNDLE, MAX_FILE_BYTES, MAX_SAMPLES, bundle_to_bytes, demo_to_dict
+from app.teaching.text import html_text, md
 
 SUBPROTOCOL = f"viser-v{viser.__version__}"
 

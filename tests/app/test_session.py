@@ -7,8 +7,8 @@ import numpy as np
 from bounds import JOB_S
 from fakes import GOAL_P, GOAL_Q, FakeSim, FakeSkill
 
-from app.session import Session
-from app.storage import DemoStore
+from app.teaching.session import Session
+from app.teaching.storage import DemoStore
 
 
 def make_session(tmp_path, **kw):
@@ -73,7 +73,7 @@ def test_train_then_autoplay_converges(tmp_path):
         s.advance(0.02)
     pb = s.playback
     assert pb is not None and pb.converged, pb.message
-    # The figure itself is measured by python -m app.bench; here it must exist and be a duration.
+    # The figure itself is measured by python -m app.teaching.bench; here it must exist and be a duration.
     assert s.latency_train_to_motion is not None and s.latency_train_to_motion > 0.0
 
 

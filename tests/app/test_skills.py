@@ -17,10 +17,10 @@ from bounds import JOB_S
 from fakes import FakeSim, FakeSkill
 from test_session import record
 
-from app.session import Session
-from app.skills import SkillRecord, SkillStore, parse_description
-from app.storage import DemoStore
-from app.training import default_skill_factory
+from app.teaching.session import Session
+from app.teaching.skills import SkillRecord, SkillStore, parse_description
+from app.teaching.storage import DemoStore
+from app.teaching.training import default_skill_factory
 
 
 def make_session(folder: Path, **kw) -> Session:
@@ -210,7 +210,7 @@ def test_a_failing_write_keeps_the_skill_in_memory_and_every_file(tmp_path, monk
 
 
 def test_the_real_pose_skill_survives_a_restart(tmp_path):
-    from app.main import default_demos
+    from app.teaching.main import default_demos
     from sdsrm.skill import PoseSkill
 
     demos = DemoStore(tmp_path)
@@ -240,7 +240,7 @@ def test_description_round_trip_and_refusals():
         report={"nan": float("nan"), "arr": np.arange(3.0)},
         demos=[],
     )
-    from app.skills import description_bytes
+    from app.teaching.skills import description_bytes
 
     back = parse_description(description_bytes(rec))
     assert back.train_params == {"n_components": 5, "gain": None}

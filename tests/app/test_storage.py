@@ -6,7 +6,7 @@ import os
 import numpy as np
 import pytest
 
-from app.storage import (
+from app.teaching.storage import (
     Demo,
     DemoFormatError,
     DemoStore,

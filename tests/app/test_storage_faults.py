@@ -17,8 +17,8 @@ import pytest
 from fakes import FakeSim, FakeSkill
 from test_session import record
 
-from app.session import Session
-from app.storage import DemoStore
+from app.teaching.session import Session
+from app.teaching.storage import DemoStore
 
 
 def _fail(name: str):
@@ -115,7 +115,7 @@ def test_unsaved_demos_can_be_renamed_hidden_and_deleted(tmp_path, monkeypatch):
 def test_times_survive_the_file_exactly(tmp_path):
     """Samples closer than a microsecond stay strictly increasing after a restart."""
     s = _session(tmp_path)
-    from app.storage import Demo
+    from app.teaching.storage import Demo
 
     t = 1000.0 + np.arange(50) * 4e-7
     demo = Demo("dense", t, np.linspace([0.3, 0, 0.4], [0.5, 0.1, 0.3], 50), np.tile([1.0, 0, 0, 0], (50, 1)))

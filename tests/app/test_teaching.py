@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from app.main import default_demos
-from app.teaching import teaching_data
-from app.training import default_skill_factory, prepare_demos
+from app.teaching.main import default_demos
+from app.teaching.tangent_space import teaching_data
+from app.teaching.training import default_skill_factory, prepare_demos
 from sdsrm import SDSRM
 from sdsrm.manifolds import Euclidean
 from sdsrm.model import NotFittedError

@@ -5,8 +5,8 @@ import pytest
 from bounds import JOB_S
 from fakes import FakeSkill
 
-from app.storage import Demo
-from app.training import TrainingJob, format_report, prepare_demos
+from app.teaching.storage import Demo
+from app.teaching.training import TrainingJob, format_report, prepare_demos
 
 
 def demo(n=200, dt=0.01, shift=0.0):
@@ -72,7 +72,7 @@ def test_format_report():
 
 def test_real_pose_skill_trains_on_default_demos():
     pytest.importorskip("sdsrm.skill", reason="sdsrm.skill is not importable")
-    from app.main import default_demos
+    from app.teaching.main import default_demos
 
     demos = default_demos()
     job = TrainingJob(demos, n_components=6).run()

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from app.ui.scene import ellipsoid_transforms, polyline_segments
+from app.teaching.ui.scene import ellipsoid_transforms, polyline_segments
 from sdsrm.manifolds import quat_to_matrix
 
 
@@ -27,10 +27,10 @@ def test_polyline_segments():
 def test_the_robot_is_drawn_link_by_link_where_the_simulation_has_it():
     viser = pytest.importorskip("viser")
 
-    from app.screenshot import free_port
-    from app.sim import load_visual_urdf
-    from app.simlink import SimLink
-    from app.ui.scene import RobotMeshes
+    from app.robot import load_visual_urdf
+    from app.robot.simlink import SimLink
+    from app.teaching.screenshot import free_port
+    from app.teaching.ui.scene import RobotMeshes
 
     urdf = load_visual_urdf()
     sim = SimLink()

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from test_session import make_session, record, wait_mode
 
-from app.modes import FIRST_DEMO_START, HAND_START, StartChoice
+from app.teaching.modes import FIRST_DEMO_START, HAND_START, StartChoice
 
 
 def test_the_view_is_a_frozen_snapshot(tmp_path):

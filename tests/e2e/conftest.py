@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 from harness import ACTION_S, AppProcess, sync_api
 
-from app.screenshot import CHROMIUM, CHROMIUM_ARGS
+from app.teaching.screenshot import CHROMIUM, CHROMIUM_ARGS
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,7 @@
 The app runs as a user starts it, ``sdsrm-app --port P --data DIR --status FILE``, in a process
 of its own, so the viser server and the simulation thread never compete with playwright's
 driver for one interpreter. The tests look at the page as a user does; where they need the
-app's state (has the hand moved?) they read the status file the app keeps (:mod:`app.status`).
+app's state (has the hand moved?) they read the status file the app keeps (:mod:`app.teaching.status`).
 
 Every wait is on a condition, bounded, and named; its duration is recorded. With
 ``SDSRM_E2E_TIMINGS=FILE`` set, each test run appends ``{"wait": name, "seconds": s}`` lines to
@@ -23,7 +23,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from app.screenshot import free_port
+from app.teaching.screenshot import free_port
 
 try:
     from playwright import sync_api

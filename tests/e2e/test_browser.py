@@ -14,7 +14,7 @@ import os
 import numpy as np
 import pytest
 
-from app.screenshot import CHROMIUM, canvas_is_drawn
+from app.teaching.screenshot import CHROMIUM, canvas_is_drawn
 
 pytestmark = pytest.mark.browser
 

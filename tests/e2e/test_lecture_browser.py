@@ -12,7 +12,7 @@ import os
 import numpy as np
 import pytest
 
-from app.screenshot import CHROMIUM
+from app.teaching.screenshot import CHROMIUM
 
 pytestmark = pytest.mark.browser
 

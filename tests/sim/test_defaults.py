@@ -7,11 +7,11 @@ import inspect
 
 import pytest
 
-from app import config
-from app.playback import Playback
-from app.sim import COMPLIANT_K_O, COMPLIANT_K_P, DEFAULT_K_O, DEFAULT_K_P, TIMESTEP, PandaSim
-from app.sim.defaults import RUNTIME, RuntimeDefaults
-from app.sim.kinesthetic import PHYSICS_DT
+from app.robot import COMPLIANT_K_O, COMPLIANT_K_P, DEFAULT_K_O, DEFAULT_K_P, TIMESTEP, PandaSim
+from app.robot.defaults import RUNTIME, RuntimeDefaults
+from app.robot.kinesthetic import PHYSICS_DT
+from app.teaching import config
+from app.teaching.playback import Playback
 
 
 def test_defaults_are_frozen():

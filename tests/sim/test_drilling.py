@@ -8,9 +8,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from app.sim import PandaSim
-from app.sim.drilling import DrillingResults, drilling_to_json, record_drilling_demos, run_drilling
-from app.sim.panda import (
+from app.experiments.drilling import DrillingResults, drilling_to_json, record_drilling_demos, run_drilling
+from app.robot import PandaSim
+from app.robot.panda import (
     CONTAINER_CENTER,
     DRILL_DIRECTION,
     DRILL_GOAL_JOINTS,
@@ -136,8 +136,8 @@ def test_stiffness_is_maximal_at_the_goal(results: DrillingResults) -> None:
 
 
 def test_cli_passes_its_options_and_writes_the_json(results: DrillingResults, monkeypatch, tmp_path, capsys) -> None:
-    import app.sim.drilling as drilling
-    from app.sim.cli import main
+    import app.experiments.drilling as drilling
+    from app.experiments.cli import main
 
     seen = {}
 
@@ -192,7 +192,7 @@ def test_mujoco_applies_the_drill_torque() -> None:
 def test_plots_are_written_with_the_agg_backend(results: DrillingResults, tmp_path) -> None:
     import matplotlib
 
-    from app.sim.drilling import save_drilling_plots
+    from app.experiments.drilling import save_drilling_plots
 
     written = save_drilling_plots(results, tmp_path)
     assert written and all(p.is_file() and p.stat().st_size > 0 for p in written)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from app.sim.far_starts import format_far_starts, measure_far_starts
+from app.experiments.far_starts import format_far_starts, measure_far_starts
 from sdsrm.skill import MOTION_OPTIONS, SPEED_LIMIT_FACTOR
 
 FLOOR_ONLY = {"gate_floor": 0.003, "background_weight": 0.0}
@@ -37,8 +37,8 @@ def test_t_gates_and_the_speed_limit_tame_the_fast_paths_and_keep_convergence() 
 def test_cli_passes_its_options_and_rejects_bad_ones(monkeypatch, capsys) -> None:
     import pytest
 
-    import app.sim.far_starts as far
-    from app.sim.cli import main
+    import app.experiments.far_starts as far
+    from app.experiments.cli import main
 
     seen = {}
 

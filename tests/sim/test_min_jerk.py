@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.sim.kinesthetic import min_jerk, min_jerk_rate
+from app.robot.kinesthetic import min_jerk, min_jerk_rate
 
 
 def test_profile_rests_at_both_ends_and_is_symmetric():

@@ -8,13 +8,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app.sim import (
+from app.robot import (
     HOME_Q,
     STACK_START_JOINTS,
     CartesianImpedanceController,
     build_mujoco_model,
 )
-from app.sim.controller import check_stiffness, orientation_error
+from app.robot.controller import check_stiffness, orientation_error
 from sdsrm.manifolds import (
     quat_conjugate,
     quat_exp,

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from app.sim import (
+from app.robot import (
     ARM_JOINT_NAMES,
     HOME_Q,
     STACK_GOAL_JOINTS,
@@ -21,7 +21,7 @@ from app.sim import (
     panda_urdf_path,
     scene_objects,
 )
-from app.sim.controller import orientation_error
+from app.robot.controller import orientation_error
 from sdsrm.manifolds import quat_from_matrix, quat_to_matrix
 
 FRAMES = ["panda_link4", "panda_link7", "panda_hand", TCP_SITE, "panda_leftfinger", "panda_rightfinger"]

@@ -7,7 +7,7 @@ import threading
 import numpy as np
 import pytest
 
-from app.sim import (
+from app.robot import (
     ARM_JOINT_NAMES,
     COMPLIANT_K_P,
     DEFAULT_K_P,

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.sim import STACK_GOAL_P, STACK_GOAL_Q, PandaSim
-from app.sim.experiment import RUNS, RunSpec, execute
-from app.sim.stacking import StackingDemos, make_stacking_demos, record_stacking_demos
+from app.experiments.experiment import RUNS, RunSpec, execute
+from app.experiments.stacking import StackingDemos, make_stacking_demos, record_stacking_demos
+from app.robot import STACK_GOAL_P, STACK_GOAL_Q, PandaSim
 from sdsrm.manifolds import quat_angle
 from sdsrm.skill import PoseSkill
 
@@ -115,7 +115,7 @@ def test_stiffness_is_spd_along_the_motion_and_k_identity_at_the_goal(skill: Pos
 
 
 def test_plots_of_a_short_run_are_written(sim: PandaSim, skill: PoseSkill, demos: StackingDemos, tmp_path) -> None:
-    from app.sim.experiment import StackingResults, save_plots
+    from app.experiments.experiment import StackingResults, save_plots
 
     run = execute(sim, skill, RUNS["original"], demos.joints[0][0], duration_s=0.5)
     written = save_plots(StackingResults(demos=demos, skill=skill, runs={"original": run}, settings={}), tmp_path)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.sim.runner import SkillStepper
+from app.robot.runner import SkillStepper
 from sdsrm.manifolds import quat_exp, quat_multiply
 from sdsrm.skill import DesiredPose
 

@@ -1,0 +1,1105 @@
+"""The app's state, shared by every browser tab, and the real-time simulation loop.
+
+:class:`Session` is the facade the GUI, :mod:`app.teaching.main`, :mod:`app.teaching.bench`,
+:mod:`app.teaching.status` and the tests use. It owns the one simulation and puts together the
+pieces that each own a part of the state:
+
+- :class:`app.teaching.demos.DemoLibrary`: the demonstrations (through a :class:`app.teaching.storage.DemoStore`);
+- one mode object of :mod:`app.teaching.modes` at a time (idle, recording, training, playing), each with
+  its own state and per-step work, beside the :class:`app.teaching.modes.HandleJog` and the
+  :class:`app.teaching.modes.SkillGoal`, which outlast the modes;
+- :class:`app.teaching.loop.RealtimeLoop`: the loop thread, its listeners and what it measures;
+- :class:`app.teaching.notices.MessageLog`: the messages and the status line;
+- the trained skill in memory and the saved skills (through a :class:`app.teaching.skills.SkillStore`),
+  kept here because training, loading and deleting a skill all change the mode and the goal.
+
+Viser runs GUI callbacks in a thread pool and the simulation loop runs in its own thread, so
+every method takes one lock, shared by the pieces. User mistakes never raise: each action
+returns a :class:`Notice` (also kept in :attr:`Session.notices`) that the GUI shows. The GUI
+reads the state through :meth:`Session.view`, a snapshot taken under the lock in one go.
+
+Skills
+------
+A training that succeeds is saved at once as the active skill ("skill 1", ...); on start the
+session loads the active skill again, so Play works without Train. A skill whose files cannot be
+written stays in memory, not saved (:attr:`Session.skill_record` has no ``uid``), and **Save as**
+writes it once the folder is writable.
+"""
+
+from __future__ import annotations
+
+import copy
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from app.robot.defaults import RUNTIME
+from app.teaching import config
+from app.teaching.config import InputError, check_point, check_quaternion
+from app.teaching.demos import DemoLibrary
+from app.teaching.loop import RealtimeLoop
+from app.teaching.modes import (
+    FIRST_DEMO_START,
+    HAND_START,
+    START_WORDS,
+    HandleJog,
+    IdleMode,
+    Mark,
+    Mode,
+    ModeState,
+    PlayingMode,
+    RecordingMode,
+    SkillGoal,
+    StartChoice,
+    TrainingMode,
+)
+from app.teaching.notices import Level, MessageLog, Notice
+from app.teaching.playback import Playback
+from app.teaching.recorder import Recorder, RecordingTooShort
+from app.teaching.skills import SkillRecord, SkillStore
+from app.teaching.storage import Demo, DemoStore, unique_name
+from app.teaching.text import name_problem
+from app.teaching.training import SkillFactory, TrainingJob, prepare_demos
+from app.teaching.view import Frame, PreparedDemos, SessionView
+from sdsrm.fileio import ModelFileError
+from sdsrm.manifolds import UnitQuaternion
+
+__all__ = [
+    "DEMONSTRATED_GOAL",
+    "Frame",
+    "Mark",
+    "Mode",
+    "Notice",
+    "Session",
+    "SessionView",
+    "StartChoice",
+    "demo_end_spread",
+]
+
+_ROTATIONS = UnitQuaternion()
+
+#: Demos whose ends are further apart than this (m, rad) get a warning before training.
+END_SPREAD_WARNING = (0.03, np.deg2rad(10.0))
+
+
+def demo_end_spread(demos: list[Demo]) -> str | None:
+    """A warning if the demos end far apart (a skill learns one goal, the mean of their ends), else None."""
+    if len(demos) < 2:
+        return None
+    ends_p = np.array([d.p[-1] for d in demos])
+    ends_q = np.array([d.q[-1] for d in demos])
+    gap_p = max(float(np.linalg.norm(a - b)) for a in ends_p for b in ends_p)
+    gap_q = max(float(_ROTATIONS.dist(a, b)) for a in ends_q for b in ends_q)
+    if gap_p <= END_SPREAD_WARNING[0] and gap_q <= END_SPREAD_WARNING[1]:
+        return None
+    return (
+        f"The {len(demos)} demos end {100 * gap_p:.0f} cm and {np.degrees(gap_q):.0f} deg apart: a skill "
+        "has one goal, so the far ones will be bent towards it. Hide the demos of another motion "
+        "(New skill puts them all aside)"
+    )
+
+
+#: The goal preset that means "the goal of the demonstrations".
+DEMONSTRATED_GOAL = "demonstrated goal"
+
+
+class Session:
+    """Shared, thread-safe state of the teaching app.
+
+    Parameters
+    ----------
+    store : DemoStore
+        Where demos live on disk; loaded at construction.
+    sim : SimLike
+        The simulation (see :class:`app.robot.simlink.SimLink`); also needs ``step()``, ``dt``,
+        ``link_poses()`` and ``push(force, duration)``.
+    skill_factory : callable, optional
+        Builds the learner; default :func:`app.teaching.training.default_skill_factory`.
+    record_rate : float
+        Sampling rate of recordings (Hz of simulation time).
+    follow_stiffness : (float, float)
+        Translational (N/m) and rotational (Nm/rad) stiffness with which the robot follows the
+        handle: low, so the hand lags and moves smoothly like a hand-guided robot.
+    hold_stiffness : (float, float)
+        Stiffness (N/m, Nm/rad) with which the robot holds its pose when nothing moves it.
+    handle_time_constant : float
+        Low-pass filter (s) between the handle and the commanded pose.
+    auto_play : bool
+        Start playback as soon as training ends.
+    max_recording_s : float
+        Recordings are stopped after this many seconds.
+    skill_store : SkillStore, optional
+        Where trained skills are saved; default ``skills/`` in the demo folder. Its active skill
+        is loaded at construction.
+    goal_presets : dict of str to (array (3,), array (4,)), optional
+        Named goals the GUI offers beside :data:`DEMONSTRATED_GOAL` (e.g. the paper's moved rack).
+    """
+
+    def __init__(
+        self,
+        store: DemoStore,
+        sim: Any,
+        *,
+        skill_factory: SkillFactory | None = None,
+        record_rate: float = RUNTIME.demo_rate_hz,
+        follow_stiffness: tuple[float, float] = RUNTIME.hand_guiding_stiffness,
+        hold_stiffness: tuple[float, float] = RUNTIME.hold_stiffness,
+        handle_time_constant: float = 0.05,
+        auto_play: bool = True,
+        max_recording_s: float = 60.0,
+        skill_store: SkillStore | None = None,
+        goal_presets: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
+    ) -> None:
+        self.lock = threading.RLock()
+        self.sim = sim
+        self.skill_factory = skill_factory
+        self.recorder = Recorder(record_rate)
+        self.auto_play = auto_play
+        self.max_recording_s = max_recording_s
+        self._log = MessageLog()
+        self.library = DemoLibrary(store, self.lock, self._log)
+        self.goal_presets = {
+            name: (
+                check_point(p, f"The goal preset {name!r}"),
+                check_quaternion(q, f"The orientation of the goal preset {name!r}"),
+            )
+            for name, (p, q) in (goal_presets or {}).items()
+        }
+        # the skill in memory and the saved ones
+        self.skill: Any = None
+        self.report: dict[str, Any] = {}
+        self.skill_store = skill_store if skill_store is not None else SkillStore(store.folder / "skills")
+        #: the saved skills, as listed in the GUI
+        self.skill_records: list[SkillRecord] = []
+        #: what is known about the skill in memory (``uid`` empty while it is not saved)
+        self.skill_record: SkillRecord | None = None
+        #: the demos the skill in memory was trained on, as the learner saw them (teaching view)
+        self.skill_demos_prepared: PreparedDemos | None = None
+        self._skill_names_being_written: set[str] = set()
+        self.train_params: dict[str, Any] = dict(
+            n_components=int(config.GAUSSIANS.default),
+            gain=None,
+            k_p_goal=config.GOAL_STIFFNESS.default,
+            k_o_goal=config.GOAL_ROTATIONAL_STIFFNESS.default,
+        )
+        # the modes and what outlasts them
+        self._jog = HandleJog(
+            sim, follow_stiffness=follow_stiffness, hold_stiffness=hold_stiffness, time_constant=handle_time_constant
+        )
+        self._jog.hold_hand()
+        self._mode: ModeState = IdleMode(self._jog)
+        self._goal = SkillGoal()
+        self._last_job: TrainingJob | None = None
+        self._last_playing: PlayingMode | None = None
+        self.start_choice: StartChoice = FIRST_DEMO_START
+        #: the playback speed's label (a key of :data:`app.teaching.config.PLAYBACK_SPEEDS`)
+        self.speed_choice = config.DEFAULT_PLAYBACK_SPEED
+        self.push_force_shown: np.ndarray | None = None
+        self._push_shown_until = -1.0
+        # wall time not yet simulated (less than one physics step)
+        self._unsimulated_s = 0.0
+        # timing, for the benchmark and the status line
+        self.train_pressed_wall: float | None = None
+        self.latency_train_to_motion: float | None = None
+        self.loop: RealtimeLoop[Frame] = RealtimeLoop(
+            self.advance, lambda: self.sim.time, self.frame, self._on_loop_error
+        )
+        self.reload()
+        self.reload_skills()
+
+    # ------------------------------------------------------------------------------------------
+    # state, read by the GUI and the tests
+    @property
+    def mode(self) -> Mode:
+        """``"idle"``, ``"recording"``, ``"training"`` or ``"playing"`` (see :mod:`app.teaching.modes`)."""
+        return self._mode.name
+
+    @property
+    def store(self) -> DemoStore:
+        """Where the demos live on disk."""
+        return self.library.store
+
+    @property
+    def demos(self) -> list[Demo]:
+        """Every demo, hidden ones too (the library's list: do not change it)."""
+        return self.library.demos
+
+    @property
+    def unsaved(self) -> set[str]:
+        """Uids of recordings kept in memory because their file could not be written."""
+        return self.library.unsaved
+
+    @property
+    def deleted(self) -> list[tuple[Demo, Any]]:
+        """Deleted demos and where their files went (last one last)."""
+        return self.library.deleted
+
+    @property
+    def notices(self) -> deque[Notice]:
+        """The recent messages, oldest first."""
+        return self._log.notices
+
+    @property
+    def status(self) -> str:
+        """The last message."""
+        return self._log.status
+
+    @property
+    def revision(self) -> int:
+        """Grows whenever something the GUI lists changes."""
+        return self._log.revision
+
+    @property
+    def job(self) -> TrainingJob | None:
+        """The running (or last) training job."""
+        return self._last_job
+
+    @property
+    def playback(self) -> Playback | None:
+        """The playback while playing, else None."""
+        return self._mode.playback if isinstance(self._mode, PlayingMode) else None
+
+    @property
+    def last_trace(self) -> dict[str, np.ndarray] | None:
+        """The trace of the last stopped playback, or None."""
+        last = self._last_playing
+        return None if last is None else last.final_trace
+
+    @property
+    def handle_p(self) -> np.ndarray:
+        """Where the handle at the hand is (3,)."""
+        return self._jog.handle_p
+
+    @property
+    def handle_q(self) -> np.ndarray:
+        """The handle's orientation ``(w, x, y, z)`` (4,)."""
+        return self._jog.handle_q
+
+    @property
+    def handle_version(self) -> int:
+        """Grows when the handle is put back at the hand."""
+        return self._jog.version
+
+    @property
+    def goal_p(self) -> np.ndarray | None:
+        """The goal position in use (3,), None before a skill."""
+        return self._goal.p
+
+    @property
+    def goal_q(self) -> np.ndarray | None:
+        """The goal orientation in use ``(w, x, y, z)`` (4,), None before a skill."""
+        return self._goal.q
+
+    @property
+    def learned_goal(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The goal the skill in memory learned, or None."""
+        return self._goal.learned
+
+    @property
+    def frame_rate(self) -> float:
+        """The frame rate the loop aims at (Hz)."""
+        return self.loop.frame_rate
+
+    @property
+    def paused(self) -> bool:
+        """Whether a playback is paused."""
+        pb = self.playback
+        return pb is not None and pb.paused
+
+    def view(self) -> SessionView:
+        """A read-only snapshot of what the GUI shows, taken under the lock in one go."""
+        with self.lock:
+            activity, progress = self._mode.activity()
+            goal = None if self._goal.p is None or self._goal.q is None else (self._goal.p.copy(), self._goal.q.copy())
+            learned = self._goal.learned
+            return SessionView(
+                mode=self.mode,
+                paused=self.paused,
+                status=self.status,
+                notices=tuple(self.notices),
+                activity=activity,
+                progress=progress,
+                frame_rate=self.loop.measured_frame_rate(),
+                realtime_factor=self.loop.measured_realtime_factor(),
+                revision=self.revision,
+                demos=tuple(self.demos),
+                unsaved=frozenset(self.unsaved),
+                can_undo_delete=bool(self.deleted),
+                start_options=tuple(self.start_options()),
+                start_choice=self.start_choice,
+                start_pose=self.start_pose(self.start_choice) if self.skill is not None else None,
+                speed_choice=self.speed_choice,
+                goal=goal,
+                learned_goal=None if learned is None else (learned[0].copy(), learned[1].copy()),
+                goal_presets=tuple(self.goal_preset_names()),
+                skill=self.skill,
+                skill_record=self.skill_record,
+                skill_demos_prepared=self.skill_demos_prepared,
+                report=dict(self.report),
+                skill_records=tuple(self.skill_records),
+                train_params=dict(self.train_params),
+                auto_play=self.auto_play,
+                handle_version=self._jog.version,
+                handle_p=self._jog.handle_p.copy(),
+                handle_q=self._jog.handle_q.copy(),
+            )
+
+    # ------------------------------------------------------------------------------------------
+    # messages
+    def notify(self, level: Level, text: str) -> Notice:
+        """Record a message for the GUI and return it (made printable: see :mod:`app.teaching.text`)."""
+        with self.lock:
+            return self._log.notify(level, text)
+
+    # ------------------------------------------------------------------------------------------
+    # demos (see :class:`app.teaching.demos.DemoLibrary`)
+    def reload(self) -> list[str]:
+        """(Re)read the demos from the store; returns the messages about skipped files."""
+        return self.library.reload()
+
+    def visible_demos(self) -> list[Demo]:
+        """Demos used for training and drawn in the scene."""
+        return self.library.visible()
+
+    def demo(self, uid: str) -> Demo | None:
+        """The demo with this uid, or None."""
+        return self.library.get(uid)
+
+    def add_demo(self, demo: Demo) -> Demo:
+        """Store a demo under a unique name and append it (see :meth:`app.teaching.demos.DemoLibrary.add`).
+
+        Raises
+        ------
+        OSError
+            If the file cannot be written; nothing is appended.
+        """
+        return self.library.add(demo)
+
+    def save_unsaved(self) -> Notice:
+        """Try again to write the demos kept in memory."""
+        return self.library.save_unsaved()
+
+    def rename_demo(self, uid: str, name: str) -> Notice:
+        """Rename a demo (names stay unique)."""
+        return self.library.rename(uid, name)
+
+    def set_hidden(self, uid: str, hidden: bool) -> Notice:
+        """Hide (keep but do not draw or train on) or show a demo."""
+        return self.library.set_hidden(uid, hidden)
+
+    def delete_demo(self, uid: str) -> Notice:
+        """Delete a demo: its file moves to the store's ``trash/`` folder."""
+        return self.library.delete(uid)
+
+    def undo_delete(self) -> Notice:
+        """Bring back the demo deleted last (its file returns from ``trash/``)."""
+        return self.library.undo_delete()
+
+    def new_skill(self) -> Notice:
+        """Start a fresh set of demos: the visible ones are hidden (kept, and shown again at will)."""
+        with self.lock:
+            if self.mode in ("recording", "training"):
+                return self.notify("warning", f"Wait until the {self.mode} ends")
+            return self.library.put_aside()
+
+    def import_bytes(self, filename: str, data: bytes) -> Notice:
+        """Import demos from an uploaded file (JSON demo, JSON bundle or .npz)."""
+        return self.library.import_bytes(filename, data)
+
+    def export_bytes(self) -> bytes:
+        """All demos (hidden ones too) as one bundle file (serialised without the session lock)."""
+        return self.library.export_bytes()
+
+    # ------------------------------------------------------------------------------------------
+    # handle
+    def set_handle(self, p: np.ndarray, q: np.ndarray) -> Notice | None:
+        """The user moved the handle at the hand (idle: jog the robot; recording: guide it).
+
+        Returns a notice only when the pose is refused (not finite, out of reach).
+        """
+        try:
+            p, q = check_point(p, "The hand target"), check_quaternion(q, "The hand orientation")
+        except InputError as exc:
+            return self.notify("warning", str(exc))
+        with self.lock:
+            if isinstance(self._mode, (IdleMode, RecordingMode)):
+                self._jog.move_handle(p, q)
+            return None
+
+    # ------------------------------------------------------------------------------------------
+    # recording
+    def start_recording(self) -> Notice:
+        """Start sampling the hand; drag the handle to guide the robot."""
+        with self.lock:
+            if self.mode == "recording":
+                return self.notify("info", "Already recording: drag the handle, then press Stop")
+            if self.mode == "training":
+                return self.notify("warning", "Wait until training ends before recording")
+            if self.mode == "playing":
+                self._stop_playback("Playback stopped for recording")
+            self._mode = RecordingMode(self._jog, self.recorder, self.sim, self.max_recording_s)
+            return self.notify("info", "Recording: drag the handle at the hand, then press Stop")
+
+    def stop_recording(self, name: str | None = None) -> Notice:
+        """Stop and save the recording (or explain why it was not kept)."""
+        with self.lock:
+            if not isinstance(self._mode, RecordingMode):
+                return self.notify("info", "Not recording")
+            recorder = self._mode.recorder
+            self._mode = IdleMode(self._jog)
+            try:
+                demo = recorder.stop(name=name or self.library.next_recording_name())
+            except RecordingTooShort as exc:
+                return self.notify("warning", str(exc))
+            return self.library.add_recording(demo)
+
+    # ------------------------------------------------------------------------------------------
+    # training
+    def set_train_params(self, **params: Any) -> None:
+        """Set ``n_components``, ``gain`` (None: automatic), ``k_p_goal``, ``k_o_goal`` for the next training.
+
+        Raises
+        ------
+        KeyError
+            For an unknown parameter.
+        InputError
+            For a value outside the range of :mod:`app.teaching.config` (nothing is changed).
+        """
+        with self.lock:
+            unknown = set(params) - set(self.train_params)
+            if unknown:
+                raise KeyError(
+                    f"unknown training parameter(s) {sorted(unknown)}; available: {sorted(self.train_params)}"
+                )
+            checked = dict(params)
+            if "n_components" in params:
+                checked["n_components"] = config.GAUSSIANS.check(params["n_components"], "Gaussians")
+            if params.get("gain") is not None:
+                checked["gain"] = config.GAIN.check(params["gain"], "Gain k")
+                if checked["gain"] == 0.0:
+                    checked["gain"] = None
+            if "k_p_goal" in params:
+                checked["k_p_goal"] = config.GOAL_STIFFNESS.check(params["k_p_goal"], "Goal stiffness")
+            if "k_o_goal" in params:
+                checked["k_o_goal"] = config.GOAL_ROTATIONAL_STIFFNESS.check(
+                    params["k_o_goal"], "Goal rotational stiffness"
+                )
+            self.train_params.update(checked)
+
+    def set_auto_play(self, on: bool) -> None:
+        """Whether a playback starts as soon as a training ends."""
+        with self.lock:
+            self.auto_play = bool(on)
+
+    def train(self) -> Notice:
+        """Start training on the visible demos in the background."""
+        with self.lock:
+            self.train_pressed_wall = time.perf_counter()
+            self.latency_train_to_motion = None
+            if self.mode == "training":
+                return self.notify("info", "Training is already running")
+            if self.mode == "recording":
+                return self.notify("warning", "Stop the recording before training")
+            demos = self.visible_demos()
+            if not demos:
+                hidden = len(self.demos)
+                hint = f" ({hidden} hidden demo(s): show them first)" if hidden else ""
+                return self.notify("error", f"No demonstration to train on{hint}: record one or import a demo file")
+            spread = demo_end_spread(demos)
+            if spread is not None:
+                self.notify("warning", spread)
+            if self.mode == "playing":
+                self._stop_playback("Playback stopped for training")
+            job = TrainingJob(demos, **self.train_params, skill_factory=self.skill_factory, on_done=self._on_trained)
+            self._last_job = job
+            self._mode = TrainingMode(job)
+            job.start()
+            k = self.train_params["n_components"]
+            return self.notify("info", f"Training on {len(demos)} demo(s) with {k} Gaussians...")
+
+    def _on_trained(self, job: TrainingJob) -> None:
+        with self.lock:
+            if job is not self._last_job:
+                return
+            self._mode = IdleMode(self._jog)
+            if job.status != "done":
+                self.notify("error", job.message)
+                return
+            names = [r.name for r in self.skill_records] + sorted(self._skill_names_being_written)
+            record = SkillRecord(
+                name=unique_name(f"skill {len(self.skill_records) + 1}", names),
+                train_params=dict(job.params),
+                report=dict(job.report),
+                demos=self.library.as_saved_in_skill(job.demos),
+            )
+            self._use_skill(job.skill, record, job.prepared)
+            to_save = self._skill_for_file()
+            self.notify("success", job.message)
+            if self.auto_play:
+                self.play()
+        # The playback runs while the files are written.
+        self._save_skill_files(to_save, record, replaces=record)
+
+    def _use_skill(self, skill: Any, record: SkillRecord, prepared: PreparedDemos | None) -> None:
+        """Make ``skill`` the one in memory (call with the lock held)."""
+        self.skill = skill
+        self.report = dict(record.report)
+        self.skill_record = record
+        self.skill_demos_prepared = prepared
+        self._goal.adopt(skill)
+        self._log.changed()
+
+    # ------------------------------------------------------------------------------------------
+    # saved skills
+    def reload_skills(self) -> list[str]:
+        """(Re)read the list of saved skills and load the active one; returns the messages."""
+        records, problems = self.skill_store.load()
+        active, more = self.skill_store.active()
+        problems += more
+        loaded: tuple[Any, SkillRecord] | None = None
+        record = next((r for r in records if r.uid == active), None)
+        if active is not None and record is None:
+            problems.append(f"The active skill {active} is not among the saved skills; no skill was loaded")
+        elif record is not None:
+            try:
+                loaded = (self.skill_store.read_model(record.uid), record)
+            except (ModelFileError, OSError) as exc:
+                problems.append(f"Skipped the skill {record.name!r}: {exc}. The file was left untouched.")
+        with self.lock:
+            self.skill_records = records
+            for msg in problems:
+                self.notify("warning", msg)
+            if loaded is not None and self.mode not in ("training", "playing"):
+                self._use_skill(loaded[0], loaded[1], self._prepared(loaded[1]))
+                self._adopt_train_params(loaded[1])
+            self._log.changed()
+        return problems
+
+    def skills(self) -> list[SkillRecord]:
+        """The saved skills, in file order."""
+        with self.lock:
+            return list(self.skill_records)
+
+    def skill_by_uid(self, uid: str) -> SkillRecord | None:
+        """The saved skill with this uid, or None."""
+        with self.lock:
+            return next((r for r in self.skill_records if r.uid == uid), None)
+
+    @property
+    def skill_saved(self) -> bool:
+        """Whether the skill in memory is saved (False when there is none)."""
+        with self.lock:
+            return self.skill_record is not None and bool(self.skill_record.uid)
+
+    @staticmethod
+    def _prepared(record: SkillRecord) -> PreparedDemos | None:
+        try:
+            return prepare_demos(record.demos)
+        except ValueError:  # a skill saved without its demos
+            return None
+
+    def _adopt_train_params(self, record: SkillRecord) -> None:
+        """Take the training parameters of a loaded skill for the next training, where valid."""
+        known = {k: v for k, v in record.train_params.items() if k in self.train_params}
+        try:
+            self.set_train_params(**known)
+        except InputError:
+            pass  # the sliders keep their values; the skill itself is loaded as it was saved
+
+    def _skill_for_file(self) -> Any:
+        """A copy of the skill in memory with its learned goal, for writing while it plays (lock held)."""
+        model = copy.deepcopy(self.skill)
+        if self._goal.learned is not None:
+            model.goal_position, model.goal_orientation = (x.copy() for x in self._goal.learned)
+        return model
+
+    def _save_skill_files(self, model: Any, record: SkillRecord, *, replaces: SkillRecord) -> Notice:
+        """Write ``model`` as a new skill without the lock; if the skill in memory is still the
+        one described by ``replaces``, the new record describes it and becomes the active one."""
+        with self.lock:
+            self._skill_names_being_written.add(record.name)
+        try:
+            stored = self.skill_store.add(model, record)
+        except Exception as exc:  # noqa: BLE001 - a disk or learner error must not lose the skill in memory
+            return self.notify(
+                "error",
+                f"Could not save the skill {record.name!r} ({type(exc).__name__}: {exc}). "
+                "The skill in memory is kept until the app stops: press Save as to try "
+                "again",
+            )
+        finally:
+            with self.lock:
+                self._skill_names_being_written.discard(record.name)
+        with self.lock:
+            self.skill_records.append(stored)
+            self._log.changed()
+            where = self.skill_store.model_path(stored.uid)
+            if self.skill_record is not replaces:  # trained or loaded another one meanwhile
+                return self.notify("success", f"Saved the skill {stored.name!r} ({where})")
+            self.skill_record = stored
+            try:
+                self.skill_store.set_active(stored.uid)
+            except OSError as exc:
+                return self.notify(
+                    "warning",
+                    f"Saved the skill {stored.name!r} ({where}), but could not mark it "
+                    f"as the one to load on start ({exc})",
+                )
+            return self.notify("success", f"Saved the skill {stored.name!r} ({where}); it is loaded on start")
+
+    def save_skill(self, name: str | None = None) -> Notice:
+        """Save the skill in memory under a new name (default: its own) and make that the active one."""
+        with self.lock:
+            current = self.skill_record
+            if self.skill is None or current is None:
+                return self.notify("warning", "No skill to save: train one first (press Train)")
+            name = current.name if name is None else name
+            problem = name_problem(name)
+            if problem:
+                return self.notify("warning", f"Not saved: {problem}")
+            taken = [r.name for r in self.skill_records] + sorted(self._skill_names_being_written)
+            record = current.copy(name=unique_name(name.strip(), taken), uid="")
+            model = self._skill_for_file()
+        return self._save_skill_files(model, record, replaces=current)
+
+    def load_skill(self, uid: str) -> Notice:
+        """Make a saved skill the one in memory and the active one (a playback stops)."""
+        with self.lock:
+            record = self.skill_by_uid(uid)
+            if record is None:
+                return self.notify("error", "No such skill (was it deleted in another tab?)")
+            if self.mode == "training":
+                return self.notify("warning", "Wait until training ends")
+        # The model file is read without the lock.
+        try:
+            model = self.skill_store.read_model(record.uid)
+        except (ModelFileError, OSError) as exc:
+            return self.notify(
+                "error", f"Could not load the skill {record.name!r}: {exc}. The file was left untouched."
+            )
+        prepared = self._prepared(record)
+        with self.lock:
+            if self.mode == "training":
+                return self.notify("warning", "Wait until training ends")
+            if self.mode == "playing":
+                self._stop_playback(None)
+            self._use_skill(model, record, prepared)
+            self._adopt_train_params(record)
+            try:
+                self.skill_store.set_active(record.uid)
+            except OSError as exc:
+                return self.notify(
+                    "warning",
+                    f"Loaded the skill {record.name!r}, but could not mark it as the one to load on start ({exc})",
+                )
+            return self.notify("success", f"Loaded the skill {record.name!r}: press Play")
+
+    def rename_skill(self, uid: str, name: str) -> Notice:
+        """Rename a saved skill (names stay unique)."""
+        problem = name_problem(name)
+        if problem:
+            return self.notify("warning", f"Not renamed: {problem}")
+        with self.lock:
+            record = self.skill_by_uid(uid)
+            if record is None:
+                return self.notify("error", "No such skill (was it deleted in another tab?)")
+            name = name.strip()
+            if name == record.name:
+                return self.notify("info", f"The skill is already named {name!r}")
+            taken = [r.name for r in self.skill_records if r.uid != uid] + sorted(self._skill_names_being_written)
+            updated = record.copy(name=unique_name(name, taken))
+            self._skill_names_being_written.add(updated.name)
+        try:
+            self.skill_store.update(updated)  # the description holds the demo copies: without the lock
+        except OSError as exc:
+            return self.notify("error", f"Could not rename the skill {record.name!r}: {exc}")
+        finally:
+            with self.lock:
+                self._skill_names_being_written.discard(updated.name)
+        with self.lock:
+            if record in self.skill_records:
+                self.skill_records[self.skill_records.index(record)] = updated
+            if self.skill_record is record:
+                self.skill_record = updated
+            self._log.changed()
+            return self.notify("success", f"Renamed the skill {record.name!r} to {updated.name!r}")
+
+    def delete_skill(self, uid: str) -> Notice:
+        """Delete a saved skill: its files move to ``trash/``; if it is in memory it is unloaded."""
+        with self.lock:
+            record = self.skill_by_uid(uid)
+            if record is None:
+                return self.notify("error", "No such skill (was it deleted in another tab?)")
+            try:
+                where = self.skill_store.delete(uid)
+            except OSError as exc:
+                return self.notify("error", f"Could not delete the skill {record.name!r}: {exc}")
+            self.skill_records.remove(record)
+            self._log.changed()
+            text = f"Deleted the skill {record.name!r} (its files were moved to {where})"
+            if self.skill_record is not record:
+                return self.notify("info", text)
+            if self.mode == "playing":
+                self._stop_playback(None)
+            self.skill, self.skill_record, self.report = None, None, {}
+            self.skill_demos_prepared = None
+            self._goal.forget_learned()
+            try:
+                self.skill_store.set_active(None)
+            except OSError as exc:
+                return self.notify("warning", f"{text}; it was in use and is unloaded, but {exc}")
+            return self.notify("info", f"{text}; it was in use and is unloaded: train or load another")
+
+    # ------------------------------------------------------------------------------------------
+    # playback
+    def start_options(self) -> list[StartChoice]:
+        """Where a playback may start: the hand where it is, the first visible demo's start, or a visible demo's."""
+        with self.lock:
+            return [HAND_START, FIRST_DEMO_START] + [StartChoice("demo", d.uid) for d in self.visible_demos()]
+
+    def choose_start(self, choice: StartChoice) -> None:
+        """Where the next playback starts (and the predicted path begins); see :meth:`start_options`."""
+        with self.lock:
+            self.start_choice = choice
+
+    def _start_pose(self, choice: StartChoice) -> tuple[np.ndarray, np.ndarray] | None:
+        """The first pose of the demo ``choice`` names, or None for the hand (or a demo not shown)."""
+        visible = self.visible_demos()
+        if choice.kind == "first demo" and visible:
+            return visible[0].p[0], visible[0].q[0]
+        if choice.kind == "demo":
+            demo = next((d for d in visible if d.uid == choice.demo_uid), None)
+            if demo is not None:
+                return demo.p[0], demo.q[0]
+        return None
+
+    def start_pose(self, choice: StartChoice) -> tuple[np.ndarray, np.ndarray]:
+        """Where a playback from ``choice`` (see :meth:`start_options`) starts: a demo's start or the hand."""
+        with self.lock:
+            pose = self._start_pose(choice)
+            return pose if pose is not None else self.hand_pose()
+
+    def hand_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The simulated hand's pose now: position (3,) and orientation ``(w, x, y, z)`` (4,)."""
+        with self.lock:
+            p, q = self.sim.ee_pose()
+            return np.array(p, float), np.array(q, float)
+
+    def play(self, start: StartChoice | str | None = None) -> Notice:
+        """Run the trained skill from ``start``: one of :meth:`start_options`, or a word of
+        :data:`app.teaching.modes.START_WORDS` (``"current pose"``, ``"first demo"``); None: the chosen start."""
+        with self.lock:
+            choice = START_WORDS.get(start, None) if isinstance(start, str) else start
+            if start is not None and choice not in self.start_options():
+                return self.notify("warning", f"Cannot start from {start!r}: choose one of the listed starts")
+            if self.skill is None:
+                msg = "Training is still running" if self.mode == "training" else "Train a skill first (press Train)"
+                return self.notify("warning", msg)
+            if self.mode == "recording":
+                return self.notify("warning", "Stop the recording before playing")
+            if self.mode == "training":
+                return self.notify("warning", "Wait until training ends")
+            if isinstance(self._mode, PlayingMode):
+                self._stop_playback(None)
+            choice = choice or self.start_choice
+            try:
+                playback = Playback(self.skill, self.sim, start_pose=self._start_pose(choice))
+            except Exception as exc:  # noqa: BLE001 - a learner error must not kill the GUI
+                return self.notify("error", f"Could not start the playback: {type(exc).__name__}: {exc}")
+            playback.speed = config.PLAYBACK_SPEEDS[self.speed_choice]
+            self._mode = self._last_playing = PlayingMode(playback)
+            return self.notify("info", f"Playing from {self._start_words(choice)}")
+
+    def _start_words(self, choice: StartChoice) -> str:
+        """A start in words, for the messages."""
+        if choice.kind == "hand":
+            return "current pose"
+        if choice.kind == "first demo":
+            return "first demo"
+        demo = self.demo(choice.demo_uid)
+        return f"start of {demo.name if demo is not None else choice.demo_uid}"
+
+    def _stop_playback(self, message: str | None) -> None:
+        """End the playback, hold the hand where it is and go idle (lock held)."""
+        if not isinstance(self._mode, PlayingMode):
+            return
+        self._mode.stop(message or "Stopped")
+        self._mode = IdleMode(self._jog)
+        self._jog.hold_hand()
+        if message:
+            self.notify("info", message)
+
+    def stop(self) -> Notice:
+        """The Stop button: end the recording or the playback."""
+        with self.lock:
+            if self.mode == "recording":
+                return self.stop_recording()
+            if self.mode == "playing":
+                self._stop_playback(None)
+                return self.notify("info", "Playback stopped")
+            return self.notify("info", "Nothing to stop")
+
+    def set_speed(self, choice: str) -> Notice:
+        """Play at one of the speeds of :data:`app.teaching.config.PLAYBACK_SPEEDS` (also during playback)."""
+        if choice not in config.PLAYBACK_SPEEDS:
+            return self.notify(
+                "warning", f"Unknown speed {choice!r}; choose one of {', '.join(config.PLAYBACK_SPEEDS)}"
+            )
+        with self.lock:
+            self.speed_choice = choice
+            if self.playback is not None:
+                self.playback.speed = config.PLAYBACK_SPEEDS[choice]
+            return self.notify("info", f"Speed: {choice}")
+
+    def pause(self) -> Notice:
+        """Hold the robot where the playback has brought it (see :meth:`resume`)."""
+        with self.lock:
+            pb = self.playback
+            if pb is None or not pb.running:
+                return self.notify("info", "Nothing to pause: press Play first")
+            pb.pause()
+            return self.notify("info", "Paused: the robot holds its pose (Resume to go on)")
+
+    def resume(self) -> Notice:
+        """Continue a paused playback."""
+        with self.lock:
+            pb = self.playback
+            if pb is None or not pb.paused:
+                return self.notify("info", "Nothing to resume")
+            pb.resume()
+            return self.notify("info", "Resumed")
+
+    def toggle_play(self) -> Notice:
+        """Play, pause or resume, whichever comes next (the space key)."""
+        with self.lock:
+            if self.paused:
+                return self.resume()
+            if self.playback is not None and self.playback.running:
+                return self.pause()
+            return self.play()
+
+    def marks_copy(self) -> list[Mark]:
+        """The pushes and goal changes of the current (or last) playback, oldest first."""
+        with self.lock:
+            return [] if self._last_playing is None else list(self._last_playing.marks)
+
+    @property
+    def marks(self) -> list[Mark]:
+        """The pushes and goal changes of the current (or last) playback (a copy)."""
+        return self.marks_copy()
+
+    # ------------------------------------------------------------------------------------------
+    # goal
+    def set_goal(self, p: np.ndarray, q: np.ndarray) -> Notice | None:
+        """Switch the goal (position and orientation ``(w, x, y, z)``), live during playback.
+
+        Returns a notice only when the goal is refused (not finite, out of reach); the goal
+        then stays as it was.
+        """
+        try:
+            p, q = check_point(p, "The goal"), check_quaternion(q, "The goal orientation")
+        except InputError as exc:
+            return self.notify("warning", str(exc))
+        with self.lock:
+            self._mark_goal_change(p)
+            self._goal.choose(p, q, self.skill)
+            self._log.changed()
+            return None
+
+    def _mark_goal_change(self, new_p: np.ndarray) -> None:
+        if isinstance(self._mode, PlayingMode) and self._goal.p is not None:
+            self._mode.mark_goal_change(self._goal.p, new_p)
+
+    def goal_preset_names(self) -> list[str]:
+        """The goals the GUI offers: the demonstrated one, then the presets."""
+        return [DEMONSTRATED_GOAL, *self.goal_presets]
+
+    def use_goal_preset(self, name: str) -> Notice:
+        """Switch to a named goal (see :meth:`goal_preset_names`), live during playback."""
+        if name == DEMONSTRATED_GOAL:
+            return self.reset_goal()
+        if name not in self.goal_presets:
+            return self.notify("warning", f"Unknown goal {name!r}; choose one of {', '.join(self.goal_preset_names())}")
+        with self.lock:
+            if self.skill is None:
+                return self.notify("info", "Train a skill first: a goal is where a skill ends")
+            p, q = self.goal_presets[name]
+            refused = self.set_goal(p, q)
+            return refused or self.notify("info", f"Goal: {name}")
+
+    def reset_goal(self) -> Notice:
+        """Back to the demonstrated goal."""
+        with self.lock:
+            learned = self._goal.learned
+            if learned is None or self.skill is None:
+                return self.notify("info", "No trained skill yet")
+            self._mark_goal_change(learned[0])
+            self._goal.reset(self.skill)
+            return self.notify("info", "Goal reset to the demonstrated one")
+
+    # ------------------------------------------------------------------------------------------
+    # push
+    def push(self, force: np.ndarray, duration: float = config.PUSH_DURATION.default) -> Notice:
+        """Push the hand with ``force`` (N, at most :data:`app.teaching.config.PUSH_FORCE`) for ``duration`` s."""
+        try:
+            force = np.array(force, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            return self.notify("warning", f"A push force must be three numbers (N), got {force!r}")
+        if force.shape != (3,) or not np.all(np.isfinite(force)):
+            return self.notify("warning", f"A push force must be three finite numbers (N), got {force.tolist()}")
+        try:
+            config.PUSH_FORCE.check(float(np.linalg.norm(force)), "The push force")
+            config.PUSH_DURATION.check(duration, "The push duration")
+        except InputError as exc:
+            return self.notify("warning", str(exc))
+        with self.lock:
+            self.sim.push(force, duration)
+            self.push_force_shown = force.copy()
+            # A push of a quarter second is over before the eye finds the arrow.
+            self._push_shown_until = self.sim.time + max(duration, config.PUSH_SHOWN_S)
+            if isinstance(self._mode, PlayingMode):
+                self._mode.mark_push(force)
+            return self.notify("info", f"Pushed the hand with {np.linalg.norm(force):.0f} N for {duration:.2f} s")
+
+    # ------------------------------------------------------------------------------------------
+    # simulation
+    def advance(self, wall_dt: float, *, max_steps: int = 250) -> int:
+        """Advance the simulation by ``wall_dt`` seconds (at most ``max_steps`` physics steps).
+
+        Returns the number of physics steps taken.
+        """
+        with self.lock:
+            sim = self.sim
+            self._unsimulated_s += wall_dt
+            n = int(self._unsimulated_s / sim.dt)
+            if n > max_steps:
+                n = max_steps
+                self._unsimulated_s = 0.0  # the simulation is behind real time: drop the backlog
+            else:
+                self._unsimulated_s -= n * sim.dt
+            for _ in range(n):
+                mode = self._mode
+                mode.before_step(sim.dt)
+                sim.step()
+                mode.after_step(sim)
+            self._note_train_to_motion()
+            if isinstance(self._mode, RecordingMode) and self._mode.over_time():
+                self.stop_recording()
+            if self.push_force_shown is not None and sim.time > self._push_shown_until:
+                self.push_force_shown = None
+            return n
+
+    def _note_train_to_motion(self) -> None:
+        """Keep the wall time from the Train press to the first command of the playback it led to.
+
+        Only a playback that moved after the press counts; the moment comes from the playback
+        itself, so it does not matter how long the training thread still takes to finish.
+        """
+        pb, pressed = self.playback, self.train_pressed_wall
+        if (
+            self.latency_train_to_motion is None
+            and pressed is not None
+            and pb is not None
+            and pb.moved_wall is not None
+            and pb.moved_wall >= pressed
+        ):
+            self.latency_train_to_motion = pb.moved_wall - pressed
+
+    def frame(self) -> Frame:
+        """Snapshot of what the scene draws."""
+        with self.lock:
+            p, q = self.sim.ee_pose()
+            pb = self.playback
+            d = pb.desired if pb is not None else None
+            return Frame(
+                sim_time=self.sim.time,
+                link_poses=self.sim.link_poses(),
+                ee_p=np.array(p),
+                ee_q=np.array(q),
+                mode=self.mode,
+                K_p=None if d is None else np.array(d.K_p),
+                desired_p=None if d is None else np.array(d.p),
+                desired_q=None if d is None else np.array(d.q),
+                recording_path=self._mode.path() if isinstance(self._mode, RecordingMode) else None,
+                trace=None,
+                revision=self.revision,
+                push_force=None if self.push_force_shown is None else self.push_force_shown.copy(),
+                handle_version=self._jog.version,
+                handle_p=self._jog.handle_p.copy(),
+                handle_q=self._jog.handle_q.copy(),
+            )
+
+    def summary(self) -> dict[str, Any]:
+        """A small, JSON-ready summary of the state (what :mod:`app.teaching.status` publishes).
+
+        Keys: ``mode``, ``demos`` and ``visible_demos`` (counts), ``skill_trained``, ``skill``
+        (the name of the skill in memory, or None), ``skill_saved``, ``skills`` (saved skills, count),
+        ``sim_time`` (s), ``hand_position`` (m, base frame), ``goal_position`` (m) and
+        ``goal_orientation`` (``w, x, y, z``), None before a skill, ``paused``, ``speed`` (skill
+        seconds per second), ``frame_rate`` (Hz), ``realtime_factor``, ``notice`` (the last
+        message: ``id``, ``level``, ``text``, or None).
+        """
+        with self.lock:
+            p, _ = self.sim.ee_pose()
+            last = self.notices[-1] if self.notices else None
+            goal_p, goal_q = self._goal.p, self._goal.q
+            return {
+                "mode": self.mode,
+                "demos": len(self.demos),
+                "visible_demos": sum(not d.hidden for d in self.demos),
+                "skill_trained": self.skill is not None,
+                "skill": None if self.skill_record is None else self.skill_record.name,
+                "skill_saved": self.skill_saved,
+                "skills": len(self.skill_records),
+                "sim_time": float(self.sim.time),
+                "hand_position": [float(v) for v in p],
+                "goal_position": None if goal_p is None else [float(v) for v in goal_p],
+                "goal_orientation": None if goal_q is None else [float(v) for v in goal_q],
+                "paused": self.paused,
+                "speed": config.PLAYBACK_SPEEDS[self.speed_choice],
+                "frame_rate": self.measured_frame_rate(),
+                "realtime_factor": self.measured_realtime_factor(),
+                "notice": None if last is None else {"id": last.id, "level": last.level, "text": last.text},
+            }
+
+    def activity(self) -> tuple[str, float | None]:
+        """What the current mode is doing, in words, and the training progress (0..1) or None."""
+        with self.lock:
+            return self._mode.activity()
+
+    def trace_arrays(self) -> dict[str, np.ndarray] | None:
+        """The current (or last) playback's trace as arrays, or None."""
+        with self.lock:
+            return None if self._last_playing is None else self._last_playing.trace()
+
+    # ------------------------------------------------------------------------------------------
+    # the real-time loop (see :class:`app.teaching.loop.RealtimeLoop`)
+    def add_frame_listener(self, fn: Callable[[Frame], None]) -> None:
+        """Call ``fn(frame)`` from the loop thread after each frame's physics."""
+        self.loop.add_listener(fn)
+
+    def start_loop(self, frame_rate: float = RUNTIME.loop_rate_hz) -> None:
+        """Start the real-time loop thread (physics, then the listeners, ``frame_rate`` times a second)."""
+        self.loop.start(frame_rate)
+
+    def stop_loop(self) -> None:
+        """Stop the loop thread and wait for it."""
+        self.loop.stop()
+
+    def _on_loop_error(self, exc: Exception) -> None:
+        """The simulation raised: stop a playback (it may be the cause) and tell the user."""
+        with self.lock:
+            self._stop_playback(None)
+        self.notify("error", f"Simulation error: {type(exc).__name__}: {exc}")
+
+    def measured_frame_rate(self) -> float:
+        """Frames per second of the loop over the last two seconds."""
+        return self.loop.measured_frame_rate()
+
+    def measured_realtime_factor(self) -> float:
+        """Simulation seconds per wall second over the loop's recent frames."""
+        return self.loop.measured_realtime_factor()
