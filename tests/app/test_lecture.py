@@ -106,7 +106,7 @@ def test_pushes_and_goal_changes_are_marked_for_the_plots(tmp_path):
 
 
 def test_mark_series_shows_push_and_goal_steps():
-    from app.teaching.ui.app_ui import mark_series
+    from app.teaching.ui.plots import mark_series
 
     t = np.linspace(0.0, 4.0, 41)
     push, goal = mark_series(t, [Mark(1.0, "push", 30.0), Mark(2.0, "goal", 0.05)], 0.5)
@@ -320,7 +320,7 @@ def test_the_paper_racks_are_goal_presets(app):
 
 
 def test_shortcuts_do_what_the_list_says(app):
-    from app.teaching.ui.app_ui import SHORTCUTS
+    from app.teaching.ui.texts import SHORTCUTS
 
     s, ui = app.session, app.ui
     assert {key for key, _, _ in SHORTCUTS} == {"space", "R", "P", "G", "V"}

@@ -24,10 +24,12 @@ from app.teaching.config import InputError
 from app.teaching.playback import predict_path
 from app.teaching.session import DEMONSTRATED_GOAL, Frame, Notice, Session, SessionView, StartChoice
 from app.teaching.tangent_space import EXPLANATION, teaching_data
-from app.teaching.text import html_text, md
+from app.teaching.text import md
 from app.teaching.training import format_report
-from app.teaching.ui.scene import GOAL_COLOR, PALETTE, SceneView
+from app.teaching.ui.plots import PlotsPanel
+from app.teaching.ui.scene import ELLIPSOID_RADIUS, GOAL_COLOR, PALETTE, SceneView
 from app.teaching.ui.teaching_view import TeachingView
+from app.teaching.ui.texts import SHORTCUTS, STIFFNESS_LEGEND, shortcuts_markdown, status_box
 
 #: How many stiffness ellipsoids are drawn along the predicted path.
 ELLIPSOIDS_ALONG_PATH = 10
@@ -45,23 +47,6 @@ _PUSH_DIRS = {
 #: What the Drag buttons choose: the handle that is shown (never both at once, so never on top
 #: of each other).
 _DRAG_TARGETS = ("Goal", "Hand")
-
-#: Keyboard shortcuts: (key, command, what it does). Keys do nothing while a text field has focus.
-SHORTCUTS = (
-    ("space", "Play / pause", "Play the skill, pause it, or resume it"),
-    ("R", "Record / stop recording", "Start a recording, or end and save it"),
-    ("P", "Push", "Push the hand with the force and direction of the Push folder"),
-    ("G", "Drag goal / hand", "Switch the handle you drag between the goal and the hand"),
-    ("V", "Reset view", "Back to the initial camera"),
-)
-
-STIFFNESS_LEGEND = (
-    "**Orange ellipsoids**: the stiffness the skill will command along the predicted path (light blue "
-    "line). **Pink ellipsoid**: the stiffness commanded at the hand now. Each axis is the stiffness "
-    "in that direction: a semi-axis of 3 cm is the goal stiffness (1000 N/m by default), a round "
-    "ball is equally stiff in every direction, a flat disc is soft along its thin axis.  \n"
-    "{numbers}"
-)
 
 
 def rpy_deg_to_quat(rpy: np.ndarray) -> np.ndarray:
@@ -84,23 +69,6 @@ def start_label(choice: StartChoice, demos: tuple[Any, ...] | list[Any]) -> str:
         return "first demo"
     name = next((d.name for d in demos if d.uid == choice.demo_uid), choice.demo_uid)
     return f"start of {name}"
-
-
-def _shortcuts_markdown() -> str:
-    """The keyboard shortcuts as a markdown table."""
-    rows = ["| key | does |", "|---|---|"] + [f"| {key} | {text} |" for key, _, text in SHORTCUTS]
-    return "\n".join(rows) + "\n\nAll commands also in the command palette (Ctrl+K)."
-
-
-def _status_box(status: str, mode: str, extra: str) -> str:
-    """The status box: the last message (two lines at most) and the mode line, in a fixed height."""
-    line = "white-space:nowrap;overflow:hidden;text-overflow:ellipsis"
-    return (
-        '<div style="height:4.4em;overflow:hidden;font-size:0.85em;line-height:1.45em">'
-        '<div style="height:2.9em;overflow:hidden;display:-webkit-box;-webkit-line-clamp:2;'
-        f'-webkit-box-orient:vertical"><b>Status:</b> {html_text(status)}</div>'
-        f'<div style="{line}">Mode: <b>{html_text(mode)}</b>{html_text(extra)}</div></div>'
-    )
 
 
 class AppUI:
@@ -153,7 +121,7 @@ class AppUI:
         gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
         gui.add_markdown("**SDS-RM teaching app**: drag the hand to **Record** demos, **Train**, then **Play**.")
         # A fixed-height box: a message that wraps never moves the buttons below it.
-        self.status_md = gui.add_html(_status_box("starting", "idle", ""))
+        self.status_md = gui.add_html(status_box("starting", "idle", ""))
         tabs = gui.add_tab_group()
         with tabs.add_tab("Play", viser.Icon.PLAYER_PLAY):
             self.btn_play = gui.add_button(
@@ -209,7 +177,7 @@ class AppUI:
                 self.btn_push = gui.add_button("Push", icon=viser.Icon.HAND_FINGER, hint="Push the hand (P)")
             with gui.add_folder("Stiffness", expand_by_default=False):
                 self.cb_ellipsoids = gui.add_checkbox("Stiffness ellipsoids", initial_value=True)
-                self.legend_md = gui.add_markdown(STIFFNESS_LEGEND)
+                self.legend_md = gui.add_markdown("")
 
         with tabs.add_tab("Teach", viser.Icon.HAND_GRAB):
             self.btn_record = gui.add_button(
@@ -272,7 +240,7 @@ class AppUI:
                 self.skill_buttons = gui.add_button_group("Action", options=self._SKILL_ACTIONS)
 
         with tabs.add_tab("Plots", viser.Icon.CHART_LINE):
-            self._build_plots()
+            self.plots = PlotsPanel(gui)
 
         with tabs.add_tab("Learn", viser.Icon.SCHOOL):
             self.cb_teach = gui.add_checkbox("Show tangent space", initial_value=True)
@@ -282,78 +250,13 @@ class AppUI:
         with gui.add_folder("Messages", expand_by_default=False):
             self.log_md = gui.add_markdown("")
         with gui.add_folder("Keys and view", expand_by_default=False):
-            gui.add_markdown(_shortcuts_markdown())
+            gui.add_markdown(shortcuts_markdown())
             self.btn_reset_view = gui.add_button(
                 "Reset view", icon=viser.Icon.FOCUS_CENTERED, hint="Back to the initial camera (V)"
             )
         self._commands = {label: gui.add_command(label, description=text, hotkey=key) for key, label, text in SHORTCUTS}
 
         self._wire_gui()
-
-    def _build_plots(self) -> None:
-        """Hand position, orientation, stiffness and what happened, against seconds since Play."""
-        gui = self.server.gui
-        t = np.zeros(2)
-        seconds = {"x": {"time": False}}  # uPlot formats x as a date unless told otherwise
-        axes = ({"label": "time since Play (s)"}, {})
-
-        def actual(label: str, color: str) -> dict[str, Any]:
-            return {"label": label, "stroke": color, "width": 2}
-
-        def desired(label: str, color: str) -> dict[str, Any]:
-            return {"label": label, "stroke": color, "width": 1, "dash": [6, 4], "alpha": 0.7}
-
-        x_c, y_c, z_c = "#d62728", "#2ca02c", "#1f77b4"
-        self.plot_p = gui.add_uplot(
-            (t,) * 7,
-            (
-                {"label": "t (s)"},
-                actual("x", x_c),
-                actual("y", y_c),
-                actual("z", z_c),
-                desired("x desired", x_c),
-                desired("y desired", y_c),
-                desired("z desired", z_c),
-            ),
-            title="Hand position (m): solid actual, dashed desired",
-            aspect=1.6,
-            scales=seconds,
-            axes=axes,
-        )
-        self.plot_q = gui.add_uplot(
-            (t,) * 5,
-            ({"label": "t (s)"}, actual("w", "#444444"), actual("x", x_c), actual("y", y_c), actual("z", z_c)),
-            title="Hand orientation (unit quaternion)",
-            aspect=1.6,
-            scales=seconds,
-            axes=axes,
-        )
-        self.plot_k = gui.add_uplot(
-            (t,) * 4,
-            (
-                {"label": "t (s)"},
-                actual("stiffest", "#9467bd"),
-                actual("middle", "#8c564b"),
-                actual("softest", "#e377c2"),
-            ),
-            title="Stiffness along its axes (N/m)",
-            aspect=1.6,
-            scales=seconds,
-            axes=axes,
-        )
-        self.plot_events = gui.add_uplot(
-            (t,) * 4,
-            (
-                {"label": "t (s)"},
-                actual("tracking error (mm)", "#444444"),
-                actual("push (N)", "#ff2828"),
-                actual("goal moved (cm)", "#e6b400"),
-            ),
-            title="Tracking error, pushes and goal changes",
-            aspect=1.6,
-            scales=seconds,
-            axes=axes,
-        )
 
     def _tell(self, event: Any, notice: Notice | None) -> None:
         """Show a notice: the status line for everyone, a toast for the tab that acted if bad."""
@@ -464,18 +367,17 @@ class AppUI:
         return decorate
 
     def _wire_gui(self) -> None:
+        self._wire_play()
+        self._wire_teach()
+        self._wire_train()
+        self._wire_views()
+
+    def _wire_play(self) -> None:
+        """The Play tab: playback, start, speed, the dragged handle, the goal, the push."""
         s = self.session
         g = self._guarded
 
-        @g(self.btn_record.on_click)
-        def _(event: Any) -> None:
-            self._tell(event, self._record())
-
         @g(self.btn_stop.on_click)
-        def _(event: Any) -> None:
-            self._tell(event, s.stop())
-
-        @g(self.btn_stop_recording.on_click)
         def _(event: Any) -> None:
             self._tell(event, s.stop())
 
@@ -487,17 +389,6 @@ class AppUI:
         @g(self.btn_pause.on_click)
         def _(event: Any) -> None:
             self._tell(event, s.resume() if s.view().paused else s.pause())
-
-        @g(self.btn_new_skill.on_click)
-        def _(event: Any) -> None:
-            notice = s.new_skill()
-            if notice.ok:
-                self.set_drag_target("Hand")
-            self._tell(event, notice)
-
-        @g(self.btn_undo.on_click)
-        def _(event: Any) -> None:
-            self._tell(event, s.undo_delete())
 
         @g(self.drag_buttons.on_click)
         def _(event: Any) -> None:
@@ -519,22 +410,6 @@ class AppUI:
         def _(event: Any) -> None:
             if event.client is not None:
                 self._tell(event, self.goal_from_fields())
-
-        @g(self.btn_reset_view.on_click)
-        def _(event: Any) -> None:
-            self.reset_view()
-
-        for key, label, _text in SHORTCUTS:
-            self._commands[label].on_trigger(self._guarded_command(self.shortcut_action(key)))
-
-        @g(self.btn_train.on_click)
-        def _(event: Any) -> None:
-            s.set_train_params(n_components=self.sl_k.value, gain=self.num_gain.value, k_p_goal=self.sl_kp.value)
-            s.set_auto_play(self.cb_autoplay.value is True)
-            start = self._chosen_start()
-            if start is not None:
-                s.choose_start(start)
-            self._tell(event, s.train())
 
         @g(self.btn_play.on_click)
         def _(event: Any) -> None:
@@ -561,6 +436,30 @@ class AppUI:
         @g(self.btn_push.on_click)
         def _(event: Any) -> None:
             self._tell(event, self.push())
+
+    def _wire_teach(self) -> None:
+        """The Teach tab: recording, new skill and the demo list."""
+        s = self.session
+        g = self._guarded
+
+        @g(self.btn_record.on_click)
+        def _(event: Any) -> None:
+            self._tell(event, self._record())
+
+        @g(self.btn_stop_recording.on_click)
+        def _(event: Any) -> None:
+            self._tell(event, s.stop())
+
+        @g(self.btn_new_skill.on_click)
+        def _(event: Any) -> None:
+            notice = s.new_skill()
+            if notice.ok:
+                self.set_drag_target("Hand")
+            self._tell(event, notice)
+
+        @g(self.btn_undo.on_click)
+        def _(event: Any) -> None:
+            self._tell(event, s.undo_delete())
 
         @g(self.demo_dd.on_update)
         def _(event: Any) -> None:
@@ -597,15 +496,6 @@ class AppUI:
                 return
             self._tell(event, s.delete_demo(uid))
 
-        @g(self.skill_dd.on_update)
-        def _(event: Any) -> None:
-            record = s.skill_by_uid(self._skill_uid_of_label.get(self.skill_dd.value, ""))
-            self.skill_name.value = record.name if record else ""
-
-        @g(self.skill_buttons.on_click)
-        def _(event: Any) -> None:
-            self.skill_action(str(self.skill_buttons.value), event)
-
         @g(self.upload.on_upload)
         def _(event: Any) -> None:
             f = self.upload.value
@@ -616,6 +506,37 @@ class AppUI:
             if event.client is None:
                 return
             event.client.send_file_download("sdsrm_demos.json", s.export_bytes())
+
+    def _wire_train(self) -> None:
+        """The Train tab: training and the saved skills."""
+        s = self.session
+        g = self._guarded
+
+        @g(self.btn_train.on_click)
+        def _(event: Any) -> None:
+            s.set_train_params(n_components=self.sl_k.value, gain=self.num_gain.value, k_p_goal=self.sl_kp.value)
+            s.set_auto_play(self.cb_autoplay.value is True)
+            start = self._chosen_start()
+            if start is not None:
+                s.choose_start(start)
+            self._tell(event, s.train())
+
+        @g(self.skill_dd.on_update)
+        def _(event: Any) -> None:
+            record = s.skill_by_uid(self._skill_uid_of_label.get(self.skill_dd.value, ""))
+            self.skill_name.value = record.name if record else ""
+
+        @g(self.skill_buttons.on_click)
+        def _(event: Any) -> None:
+            self.skill_action(str(self.skill_buttons.value), event)
+
+    def _wire_views(self) -> None:
+        """The views: the tangent space, the ellipsoids, the camera and the keys."""
+        g = self._guarded
+
+        @g(self.btn_reset_view.on_click)
+        def _(event: Any) -> None:
+            self.reset_view()
 
         @g(self.cb_teach.on_update)
         def _(event: Any) -> None:
@@ -628,6 +549,9 @@ class AppUI:
         @g(self.cb_ellipsoids.on_update)
         def _(event: Any) -> None:
             self._prediction_key = None
+
+        for key, label, _text in SHORTCUTS:
+            self._commands[label].on_trigger(self._guarded_command(self.shortcut_action(key)))
 
     def _guarded_command(self, action: Callable[[], Notice | None]) -> Callable[[Any], None]:
         """A command palette callback that runs ``action`` and shows its notice, never raising."""
@@ -874,7 +798,7 @@ class AppUI:
             self._slow_refresh(fr)
             if now - self._last_plot > 0.5 and fr.trace is not None:
                 self._last_plot = now
-                self._update_plots(fr.trace)
+                self.plots.update(fr.trace, self.session.marks_copy())
 
     def _slow_refresh(self, fr: Frame) -> None:
         v = self._view = self.session.view()
@@ -889,7 +813,7 @@ class AppUI:
             extra = (f" — {activity}" if activity else "") + (
                 f" · scene {fps:.0f} Hz, simulation {rt:.2f}x real time, t = {fr.sim_time:.1f} s"
             )
-            self.status_md.content = _status_box(v.status, mode, extra)
+            self.status_md.content = status_box(v.status, mode, extra)
             pause_label = "Resume" if v.paused else "Pause"
             if self.btn_pause.label != pause_label:
                 self.btn_pause.label = pause_label
@@ -900,7 +824,9 @@ class AppUI:
                 f"{marks[n.level]} {time.strftime('%H:%M:%S', time.localtime(n.wall_time))} {md(n.text)}"
                 for n in reversed(last)
             )
-            self.legend_md.content = STIFFNESS_LEGEND.format(numbers=self._stiffness_numbers(fr))
+            self.legend_md.content = STIFFNESS_LEGEND.format(
+                radius_cm=100 * ELLIPSOID_RADIUS, k_goal=v.train_params["k_p_goal"], numbers=self._stiffness_numbers(fr)
+            )
             # live paths
             self.scene.draw_path("recording", fr.recording_path, (255, 60, 60))
             tr = self._last_trace = fr.trace
@@ -1054,34 +980,3 @@ class AppUI:
         return [PALETTE[index[d.uid] % len(PALETTE)] if d.uid in index else (128, 128, 128) for d in record.demos]
 
     # ------------------------------------------------------------------------------- plots
-    def _update_plots(self, tr: dict[str, np.ndarray]) -> None:
-        t = tr["t"]
-        if len(t) < 2:
-            return
-        step = max(len(t) // 400, 1)
-        sl = slice(None, None, step)
-        pa, pd, qa = tr["p_act"][sl], tr["p_des"][sl], tr["q_act"][sl]
-        tt = t[sl]
-        lam = np.linalg.eigvalsh(0.5 * (tr["K_p"][sl] + np.swapaxes(tr["K_p"][sl], -1, -2)))[:, ::-1]
-        self.plot_p.data = (tt, pa[:, 0], pa[:, 1], pa[:, 2], pd[:, 0], pd[:, 1], pd[:, 2])
-        self.plot_q.data = (tt, qa[:, 0], qa[:, 1], qa[:, 2], qa[:, 3])
-        self.plot_k.data = (tt, lam[:, 0], lam[:, 1], lam[:, 2])
-        push, goal = mark_series(tt, self.session.marks_copy(), config.PUSH_SHOWN_S)
-        error_mm = 1000.0 * np.linalg.norm(pa - pd, axis=1)
-        self.plot_events.data = (tt, error_mm, push, goal)
-
-
-def mark_series(t: np.ndarray, marks: list[Any], push_shown_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """Pushes and goal changes as curves over the plot's times ``t`` (n,).
-
-    Returns the push force (N) while a push is shown, else 0, and the total distance (cm) the
-    goal was moved up to each time (a step at each goal change, so it reads as a mark).
-    """
-    push = np.zeros(len(t))
-    goal = np.zeros(len(t))
-    for m in marks:
-        if m.kind == "push":
-            push[(t >= m.t) & (t <= m.t + push_shown_s)] = m.size
-        elif m.kind == "goal":
-            goal[t >= m.t] += 100.0 * m.size
-    return push, goal
