@@ -62,7 +62,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
                     page = browser.new_page(viewport={"width": 1280, "height": 800})
                     page.goto(app.url)
-                    page.get_by_role("button", name="Train").wait_for(timeout=90_000)
+                    page.get_by_role("button", name="Play").wait_for(timeout=90_000)
                     time.sleep(5.0)
             print(f"app at {app.url}; {len(s.visible_demos())} demos; CPU count {os.cpu_count()}")
             latencies, fits = [], []

@@ -91,11 +91,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                 time.sleep(8.0)  # meshes
                 if args.train:
                     page.get_by_role("tab", name="Train").click()
+                    page.get_by_role("tab", name="Train", selected=True).wait_for(timeout=30_000)
                     page.get_by_role("button", name="Train").click()
-                    page.get_by_role("tab", name="Play").click()
                     t0 = time.time()
                     while app.session.mode != "playing" and time.time() - t0 < 30:
                         time.sleep(0.1)
+                    print(f"after Train: {app.session.mode}, {app.session.status}")
+                    page.get_by_role("tab", name="Play").click()
                     time.sleep(4.0)
                 # Hide viser's "software WebGL rendering" notice (headless Chromium has no GPU).
                 page.add_style_tag(content=".mantine-Notifications-root { display: none !important; }")

@@ -60,7 +60,7 @@ class TeachingView:
         self._nodes.append(sc.add_icosphere("/teaching/origin", radius=0.012, color=(40, 40, 40)))
         self._nodes.append(sc.add_label("/teaching/title", title, position=(0.0, 0.0, L + 0.09)))
         self._nodes.append(
-            sc.add_label("/teaching/origin_label", "origin: where the skill ends", position=(0.02, 0.0, -0.04))
+            sc.add_label("/teaching/origin_label", "origin: where the skill ends", position=(0.0, 0.0, -0.08))
         )
 
     def show_empty(self, text: str) -> None:
