@@ -158,6 +158,21 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes, *, exclusive: 
     _fsync_folder(target.parent)
 
 
+def write_output(path: str | os.PathLike[str], data: str | bytes) -> Path:
+    """Write a command's output file (a report, a figure, a JSON summary): its folders are
+    created, and the file is replaced atomically (:func:`atomic_write_bytes`); text as UTF-8.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(out, data.encode("utf-8") if isinstance(data, str) else data)
+    return out
+
+
 def _create_temporary(target: Path) -> tuple[int, Path]:
     """A new empty file beside ``target``, open for writing, with the permissions ``open`` gives."""
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)

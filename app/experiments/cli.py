@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from app.robot.defaults import RUNTIME
+from sdsrm.fileio import write_output
 
 
 def _info() -> None:
@@ -92,8 +93,7 @@ def _stack(argv: Sequence[str]) -> int:
         parser.error(str(exc))
     print(format_table(results))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(results_to_json(results), indent=2))
+        write_output(args.json, json.dumps(results_to_json(results), indent=2))
         print(f"figures written to {args.json}")
     if args.plots:
         for path in save_plots(results, args.plots):
@@ -170,8 +170,7 @@ def _drill(argv: Sequence[str]) -> int:
         parser.error(str(exc))
     print(format_drilling(results))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(drilling_to_json(results), indent=2))
+        write_output(args.json, json.dumps(drilling_to_json(results), indent=2))
         print(f"figures written to {args.json}")
     if args.plots:
         for path in save_drilling_plots(results, args.plots):

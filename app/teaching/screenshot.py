@@ -18,6 +18,8 @@ import time
 from pathlib import Path
 from typing import Sequence
 
+from sdsrm.fileio import write_output
+
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
     "--headless=new",
@@ -62,8 +64,7 @@ def shrink_png(png: bytes, path: Path, max_bytes: int = 300_000) -> int:
         im.quantize(colors=colors, method=Image.Quantize.MEDIANCUT).save(buf, format="PNG", optimize=True)
         if buf.tell() <= max_bytes:
             break
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_bytes(buf.getvalue())
+    write_output(path, buf.getvalue())
     return buf.tell()
 
 

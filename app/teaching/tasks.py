@@ -25,6 +25,7 @@ import numpy as np
 
 from app.robot.panda import DRILL_START_JOINTS
 from app.robot.simlink import TASK_READY_Q
+from sdsrm.fileio import write_output
 
 if TYPE_CHECKING:
     from app.teaching.storage import Demo
@@ -158,7 +159,7 @@ def write_task_demos(name: str, out: Path | None = None) -> Path:
     from app.teaching.storage import bundle_to_bytes
 
     out = out or get_task(name).demos_path
-    out.write_bytes(bundle_to_bytes(record_task_demos(name)))
+    write_output(out, bundle_to_bytes(record_task_demos(name)))
     return out
 
 

@@ -32,6 +32,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from sdsrm.fileio import write_output
+
 RLASA_MANIFOLDS = {"uq": ("uq",), "spd": ("spd",), "both": ("uq", "spd")}
 
 
@@ -313,17 +315,14 @@ def cmd_rlasa(args: argparse.Namespace) -> int:
             cpu = float(np.median([r.tt_cpu for r in by_motion.values()]))
             print(f"[{man}] {name}: median training time per motion {1000 * med:.1f} ms (CPU time {1000 * cpu:.1f} ms)")
     if args.json:
-        path = Path(args.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(summary, indent=2) + "\n")
+        path = write_output(args.json, json.dumps(summary, indent=2) + "\n")
         print(f"wrote {path}")
     if args.markdown:
         from .methods import sdsrm_settings
         from .rlasa import format_markdown
 
-        path = Path(args.markdown)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(
+        path = write_output(
+            args.markdown,
             _MD_HEADER
             + format_markdown(
                 results,
@@ -335,7 +334,7 @@ def cmd_rlasa(args: argparse.Namespace) -> int:
                     n_components=args.n_components, seed=args.seed, **method_kwargs.get("SDS-RM", {})
                 ),
                 **protocol,
-            )
+            ),
         )
         print(f"wrote {path}")
     if args.plots:
@@ -381,9 +380,8 @@ def cmd_efficiency(args: argparse.Namespace) -> int:
             format_efficiency(res, args.manifold),
         )
     if args.json:
-        path = Path(args.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(
+        path = write_output(
+            args.json,
             json.dumps(
                 {
                     name: {mo: {"rmse_sub": r.rmse_sub, "rmse_full": r.rmse_full, "tt": r.tt} for mo, r in by.items()}
@@ -391,7 +389,7 @@ def cmd_efficiency(args: argparse.Namespace) -> int:
                 },
                 indent=2,
             )
-            + "\n"
+            + "\n",
         )
         print(f"wrote {path}")
     if args.plots:
@@ -428,9 +426,8 @@ def cmd_s2(args: argparse.Namespace) -> int:
             format_sphere(data, res),
         )
     if args.json:
-        path = Path(args.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(
+        path = write_output(
+            args.json,
             json.dumps(
                 {
                     v: {
@@ -444,7 +441,7 @@ def cmd_s2(args: argparse.Namespace) -> int:
                 },
                 indent=2,
             )
-            + "\n"
+            + "\n",
         )
         print(f"wrote {path}")
     if args.plots:

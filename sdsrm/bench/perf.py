@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from sdsrm.fileio import write_output
+
 from .. import native
 from ..example import demo_orientations
 from ..manifolds import UnitQuaternion
@@ -148,6 +150,5 @@ def run(args: argparse.Namespace) -> int:
         print(f"{name:48s} {value:9.2f} {unit:2s}  {target:>12s}  {note}")
     print(f"EM iterations: {int(res['em_iterations'])}")
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(res, fh, indent=2)
+        write_output(args.json, json.dumps(res, indent=2))
     return 0

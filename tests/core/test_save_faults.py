@@ -183,3 +183,18 @@ def test_save_writes_exactly_the_given_path(tmp_path: Path) -> None:
     quaternion_model().save(tmp_path / "model.bin")
     assert _files(tmp_path) == ["model.bin"]
     assert np.array_equal(SDSRM.load(tmp_path / "model.bin").goal, quaternion_model().goal)
+
+
+def test_a_command_output_is_written_whole_or_not_at_all(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    out = tmp_path / "new" / "folder" / "report.json"
+    assert fileio.write_output(out, '{"rmse": 0.023}') == out  # folders created, text as UTF-8
+    assert out.read_text() == '{"rmse": 0.023}'
+
+    def full_disk(*args: object, **kwargs: object) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(fileio.os, "replace", full_disk)
+    with pytest.raises(OSError, match="No space"):
+        fileio.write_output(out, b"half a report")
+    assert out.read_text() == '{"rmse": 0.023}'  # the old report is still whole
+    assert [p.name for p in out.parent.iterdir()] == ["report.json"]  # no temporary file left
