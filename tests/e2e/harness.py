@@ -153,3 +153,20 @@ class AppProcess:
                 self.proc.kill()
                 self.proc.wait()
         self._log.close()
+
+
+def open_app_page(
+    open_page: Callable[[dict[str, int]], Any], app: AppProcess, errors: list[str], viewport: dict[str, int]
+) -> Any:
+    """A new tab on the app, its page errors collected in ``errors``, once its Play button shows."""
+    page = open_page(viewport)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(app.url)
+    app.waits.locator("the Play button", page.get_by_role("button", name="Play"), PAGE_READY_S)
+    return page
+
+
+def open_tab(page: Any, app: AppProcess, name: str) -> None:
+    """Open the panel's tab ``name`` (Play, Teach, Train, Plots, Learn) and wait until it is selected."""
+    page.get_by_role("tab", name=name).click()
+    app.waits.locator(f"the {name} tab open", page.get_by_role("tab", name=name, selected=True), UI_REACTION_S)

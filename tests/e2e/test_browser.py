@@ -27,27 +27,18 @@ pytest.importorskip("sdsrm.skill", reason="the learner sdsrm.skill is not availa
 
 from harness import (  # noqa: E402 - after the skips, which explain a missing browser
     CANVAS_DRAWN_S,
-    PAGE_READY_S,
     ROBOT_MOVES_S,
     TRAINED_S,
     UI_REACTION_S,
+    open_app_page,
+    open_tab,
 )
 
 SMALL = {"width": 800, "height": 520}  # the panel still shows Train and Play
 
 
 def _open(open_page, app, errors: list[str]):
-    page = open_page(SMALL)
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.goto(app.url)
-    app.waits.locator("the Play button", page.get_by_role("button", name="Play"), PAGE_READY_S)
-    return page
-
-
-def _tab(page, app, name: str) -> None:
-    """Open the panel's tab ``name`` (Play, Teach, Train, Plots, Learn)."""
-    page.get_by_role("tab", name=name).click()
-    app.waits.locator(f"the {name} tab open", page.get_by_role("tab", name=name, selected=True), UI_REACTION_S)
+    return open_app_page(open_page, app, errors, SMALL)
 
 
 def _choose(page, app, label: str, option: str) -> None:
@@ -88,14 +79,14 @@ def test_load_train_play(app, open_page, tmp_path):
     assert app.status()["demos"] == 3 and not app.status()["skill_trained"]
 
     # Train without the automatic playback, so that Play is pressed as a user would.
-    _tab(page, app, "Train")
+    open_tab(page, app, "Train")
     page.get_by_role("checkbox", name="Play after training").uncheck()
     page.get_by_role("button", name="Train").click()
     app.waits.locator("the training result", page.get_by_text("Trained:").first, TRAINED_S)
     assert app.status()["skill_trained"]
 
     before = _hand(app)
-    _tab(page, app, "Play")
+    open_tab(page, app, "Play")
     page.get_by_role("button", name="Play").click()
     app.waits.locator("the mode to show playing", page.get_by_text("Mode: playing").first, UI_REACTION_S)
     app.waits.until("the robot to move 5 cm", lambda: np.linalg.norm(_hand(app) - before) > 0.05, ROBOT_MOVES_S)
@@ -113,7 +104,7 @@ def test_two_tabs_and_bad_train(app, open_page):
     app.waits.until("two tabs to be connected", lambda: app.status()["clients"] >= 2, UI_REACTION_S)
     names = ["stack 1", "stack 2", "stack 3"]
     for page in (first, second):
-        _tab(page, app, "Teach")
+        open_tab(page, app, "Teach")
 
     # Hide every demo in the first tab; the second tab's demo list shows it.
     for name in names:
@@ -123,14 +114,14 @@ def test_two_tabs_and_bad_train(app, open_page):
     assert app.status()["visible_demos"] == 0
 
     # Train in the second tab: the first tab explains why nothing was trained.
-    _tab(second, app, "Train")
+    open_tab(second, app, "Train")
     second.get_by_role("button", name="Train").click()
     app.waits.locator(
         "the no-demo message in the other tab", first.get_by_text("No demonstration to train on").first, UI_REACTION_S
     )
     assert app.status()["mode"] != "training"
 
-    _tab(second, app, "Teach")
+    open_tab(second, app, "Teach")
     for name in names:  # nothing was lost: show them again
         _choose(second, app, "Demo", f"{name} (hidden)")
         second.get_by_role("button", name="Hide / show").click()
@@ -148,14 +139,14 @@ def test_a_script_name_stays_text(app, open_page):
     """A demo renamed to markup is shown as its text, now and in a tab opened later, and nothing in it runs."""
     errors: list[str] = []
     page = _open(open_page, app, errors)
-    _tab(page, app, "Teach")
+    open_tab(page, app, "Teach")
     _choose(page, app, "Demo", "stack 1")
     _text_field(page, "Demo name").fill(SCRIPT_NAME)
     page.get_by_role("button", name="Rename").click()
     app.waits.locator("the new name, as text", page.get_by_text(SHOWN, exact=False).first, UI_REACTION_S)
     page.close()
     later = _open(open_page, app, errors)  # the stored name arrives with the state of a new tab
-    _tab(later, app, "Teach")
+    open_tab(later, app, "Teach")
     app.waits.locator(
         "the stored name, as text, in a new tab's demo list",
         later.locator("td").filter(has_text=SHOWN).first,

@@ -23,7 +23,14 @@ if not os.path.exists(CHROMIUM):
 pytest.importorskip("playwright.sync_api", reason="pip playwright is not installed")
 pytest.importorskip("sdsrm.skill", reason="the learner sdsrm.skill is not available")
 
-from harness import APP_START_S, PAGE_READY_S, ROBOT_MOVES_S, TRAINED_S, UI_REACTION_S  # noqa: E402
+from harness import (  # noqa: E402
+    APP_START_S,
+    ROBOT_MOVES_S,
+    TRAINED_S,
+    UI_REACTION_S,
+    open_app_page,
+    open_tab,
+)
 
 PROJECTOR = {"width": 1280, "height": 720}
 #: The app's goal gizmo (app.ui.app_ui): its arrows are this long (m).
@@ -33,16 +40,7 @@ SERVER_DOWN_S = float(os.environ.get("SDSRM_E2E_SERVER_DOWN_S", "20"))
 
 
 def _open(open_page, app, errors: list[str]):
-    page = open_page(PROJECTOR)
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.goto(app.url)
-    app.waits.locator("the Play button", page.get_by_role("button", name="Play"), PAGE_READY_S)
-    return page
-
-
-def _tab(page, app, name: str) -> None:
-    page.get_by_role("tab", name=name).click()
-    app.waits.locator(f"the {name} tab open", page.get_by_role("tab", name=name, selected=True), UI_REACTION_S)
+    return open_app_page(open_page, app, errors, PROJECTOR)
 
 
 def _inside(page, locator) -> bool:
@@ -59,7 +57,7 @@ def _inside(page, locator) -> bool:
 
 
 def _train(page, app) -> None:
-    _tab(page, app, "Train")
+    open_tab(page, app, "Train")
     page.get_by_role("checkbox", name="Play after training").uncheck()
     page.get_by_role("button", name="Train").click()
     app.waits.locator("the training result", page.get_by_text("Trained:").first, TRAINED_S)
@@ -74,7 +72,7 @@ def test_the_common_controls_fit_a_projector_without_scrolling(app, open_page):
         "Train": ["Train"],
     }
     for tab, buttons in wanted.items():
-        _tab(page, app, tab)
+        open_tab(page, app, tab)
         for name in buttons:
             button = page.get_by_role("button", name=name, exact=True)
             app.waits.locator(f"the {name} button", button, UI_REACTION_S)
@@ -112,7 +110,7 @@ def test_the_goal_is_dragged_with_the_mouse_during_playback(app, open_page):
     errors: list[str] = []
     page = _open(open_page, app, errors)
     _train(page, app)
-    _tab(page, app, "Play")
+    open_tab(page, app, "Play")
     page.get_by_role("button", name="Play").click()
     app.waits.locator("the mode to show playing", page.get_by_text("Mode: playing").first, UI_REACTION_S)
     app.waits.until("the tab's camera in the status", lambda: any(app.status()["cameras"]), UI_REACTION_S)
@@ -169,7 +167,7 @@ def test_an_open_tab_comes_back_after_a_restart_with_the_skill(app, open_page):
         "the reconnected tab to show the restored skill", page.get_by_text("and the saved skill").first, APP_START_S
     )
     assert app.status()["skill_trained"] and app.status()["clients"] >= 1
-    _tab(page, app, "Play")
+    open_tab(page, app, "Play")
     page.get_by_role("button", name="Play").click()
     app.waits.locator("the restored skill playing", page.get_by_text("Mode: playing").first, UI_REACTION_S)
     real = [e for e in errors if "WebSocket" not in e]
