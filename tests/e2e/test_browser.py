@@ -102,15 +102,18 @@ def test_two_tabs_and_bad_train(app, open_page):
     errors: list[str] = []
     first, second = (_open(open_page, app, errors) for _ in range(2))
     app.waits.until("two tabs to be connected", lambda: app.status()["clients"] >= 2, UI_REACTION_S)
-    names = ["stack 1", "stack 2", "stack 3"]
     for page in (first, second):
         open_tab(page, app, "Teach")
 
-    # Hide every demo in the first tab; the second tab's demo list shows it.
-    for name in names:
-        _choose(first, app, "Demo", name)
-        first.get_by_role("button", name="Hide / show").click()
-        app.waits.locator(f"{name!r} hidden in the other tab", second.get_by_text(f"Hid {name!r}").first, UI_REACTION_S)
+    # Hide one demo through the first tab's list, then put the others aside with New skill; the
+    # second tab shows each.
+    _choose(first, app, "Demo", "stack 1")
+    first.get_by_role("button", name="Hide / show").click()
+    app.waits.locator("'stack 1' hidden in the other tab", second.get_by_text("Hid 'stack 1'").first, UI_REACTION_S)
+    first.get_by_role("button", name="New skill").click()
+    app.waits.locator(
+        "the rest put aside in the other tab", second.get_by_text("Put 2 demo(s) aside").first, UI_REACTION_S
+    )
     assert app.status()["visible_demos"] == 0
 
     # Train in the second tab: the first tab explains why nothing was trained.
@@ -121,13 +124,13 @@ def test_two_tabs_and_bad_train(app, open_page):
     )
     assert app.status()["mode"] != "training"
 
+    # Nothing was lost: the second tab's list has the hidden demo, and shows it again.
     open_tab(second, app, "Teach")
-    for name in names:  # nothing was lost: show them again
-        _choose(second, app, "Demo", f"{name} (hidden)")
-        second.get_by_role("button", name="Hide / show").click()
-        app.waits.locator(f"{name!r} shown again", first.get_by_text(f"Showing {name!r}").first, UI_REACTION_S)
+    _choose(second, app, "Demo", "stack 1 (hidden)")
+    second.get_by_role("button", name="Hide / show").click()
+    app.waits.locator("'stack 1' shown again", first.get_by_text("Showing 'stack 1'").first, UI_REACTION_S)
     st = app.status()
-    assert st["demos"] == 3 and st["visible_demos"] == 3
+    assert st["demos"] == 3 and st["visible_demos"] == 1
     assert not errors, errors
 
 

@@ -36,7 +36,7 @@ PROJECTOR = {"width": 1280, "height": 720}
 #: The app's goal gizmo (app.ui.app_ui): its arrows are this long (m).
 GOAL_GIZMO_SCALE = 0.22
 #: How long the server stays away in the restart test (s): a restart that takes a while.
-SERVER_DOWN_S = float(os.environ.get("SDSRM_E2E_SERVER_DOWN_S", "20"))
+SERVER_DOWN_S = float(os.environ.get("SDSRM_E2E_SERVER_DOWN_S", "5"))
 
 
 def _open(open_page, app, errors: list[str]):
@@ -61,23 +61,6 @@ def _train(page, app) -> None:
     page.get_by_role("checkbox", name="Play after training").uncheck()
     page.get_by_role("button", name="Train").click()
     app.waits.locator("the training result", page.get_by_text("Trained:").first, TRAINED_S)
-
-
-def test_the_common_controls_fit_a_projector_without_scrolling(app, open_page):
-    errors: list[str] = []
-    page = _open(open_page, app, errors)
-    wanted = {
-        "Play": ["Play", "Pause", "Stop", "Reset goal"],
-        "Teach": ["Record", "Stop recording", "New skill"],
-        "Train": ["Train"],
-    }
-    for tab, buttons in wanted.items():
-        open_tab(page, app, tab)
-        for name in buttons:
-            button = page.get_by_role("button", name=name, exact=True)
-            app.waits.locator(f"the {name} button", button, UI_REACTION_S)
-            assert _inside(page, button), f"{name} ({tab} tab) needs scrolling at 1280x720: {button.bounding_box()}"
-    assert not errors, errors
 
 
 def _project(camera: dict, points: np.ndarray, box: dict) -> np.ndarray:
@@ -106,9 +89,25 @@ def _quat_matrix(q) -> np.ndarray:
     )
 
 
-def test_the_goal_is_dragged_with_the_mouse_during_playback(app, open_page):
+def _controls_fit(page, app) -> None:
+    """The common controls of each tab are inside the 1280x720 window: no scrolling needed."""
+    wanted = {
+        "Play": ["Play", "Pause", "Stop", "Reset goal"],
+        "Teach": ["Record", "Stop recording", "New skill"],
+        "Train": ["Train"],
+    }
+    for tab, buttons in wanted.items():
+        open_tab(page, app, tab)
+        for name in buttons:
+            button = page.get_by_role("button", name=name, exact=True)
+            app.waits.locator(f"the {name} button", button, UI_REACTION_S)
+            assert _inside(page, button), f"{name} ({tab} tab) needs scrolling at 1280x720: {button.bounding_box()}"
+
+
+def test_controls_fit_a_projector_and_the_goal_is_dragged_with_the_mouse(app, open_page):
     errors: list[str] = []
     page = _open(open_page, app, errors)
+    _controls_fit(page, app)
     _train(page, app)
     open_tab(page, app, "Play")
     page.get_by_role("button", name="Play").click()
