@@ -424,3 +424,12 @@ def test_free_drag_moves_the_hand_or_the_goal_in_any_direction(app):
     far = ui.drag_by("Goal", [5.0, 0.0, 0.0])  # out of the workspace: refused, the goal stays
     assert far.level == "warning"
     np.testing.assert_allclose(s.goal_p, goal + delta)
+
+
+def test_a_drag_a_page_forged_is_a_warning_not_an_exception(app):
+    """The drag callbacks run through the same guard as every GUI callback."""
+    s, ui = app.session, app.ui
+    ui._run_safely(None, lambda: ui.drag_by("Hand", [np.nan, 0.0, 0.0]))
+    assert s.notices[-1].level == "warning" and "three finite numbers" in s.notices[-1].text
+    ui._run_safely(None, lambda: ui.drag_by("Hand", np.subtract(("a", "b", "c"), (0, 0, 0))))
+    assert s.notices[-1].level in ("warning", "error")

@@ -342,25 +342,27 @@ class AppUI:
         self.sl_kp.value = params["k_p_goal"]
         self.num_gain.value = 0.0 if params["gain"] is None else params["gain"]
 
-    def _guarded(self, register: Callable[[Callable[[Any], None]], Any]) -> Callable[[Callable[[Any], None]], Any]:
-        """``@self._guarded(button.on_click)``: register a callback that never raises into viser.
+    def _run_safely(self, event: Any, action: Callable[[], Notice | None]) -> None:
+        """Run a callback's ``action`` and show its notice; never raise into viser.
 
         A bad value is shown as a warning; anything else as an error, with the traceback on the
         server's console.
         """
+        try:
+            self._tell(event, action())
+        except InputError as exc:
+            self._tell(event, self.session.notify("warning", str(exc)))
+        except Exception as exc:  # noqa: BLE001 - a GUI callback must never raise into viser
+            traceback.print_exc()
+            self._tell(event, self.session.notify("error", f"Something went wrong: {type(exc).__name__}: {exc}"))
+
+    def _guarded(self, register: Callable[[Callable[[Any], None]], Any]) -> Callable[[Callable[[Any], None]], Any]:
+        """``@self._guarded(button.on_click)``: register a callback that never raises into viser."""
 
         def decorate(fn: Callable[[Any], None]) -> Any:
             @functools.wraps(fn)
             def safe(event: Any) -> None:
-                try:
-                    fn(event)
-                except InputError as exc:
-                    self._tell(event, self.session.notify("warning", str(exc)))
-                except Exception as exc:  # noqa: BLE001 - a GUI callback must never raise into viser
-                    traceback.print_exc()
-                    self._tell(
-                        event, self.session.notify("error", f"Something went wrong: {type(exc).__name__}: {exc}")
-                    )
+                self._run_safely(event, lambda: fn(event))
 
             return register(safe)
 
@@ -555,17 +557,7 @@ class AppUI:
 
     def _guarded_command(self, action: Callable[[], Notice | None]) -> Callable[[Any], None]:
         """A command palette callback that runs ``action`` and shows its notice, never raising."""
-
-        def run(event: Any) -> None:
-            try:
-                self._tell(event, action())
-            except InputError as exc:
-                self._tell(event, self.session.notify("warning", str(exc)))
-            except Exception as exc:  # noqa: BLE001 - a callback must never raise into viser
-                traceback.print_exc()
-                self._tell(event, self.session.notify("error", f"Something went wrong: {type(exc).__name__}: {exc}"))
-
-        return run
+        return lambda event: self._run_safely(event, action)
 
     def shortcut_action(self, key: str) -> Callable[[], Notice | None]:
         """What the shortcut ``key`` of :data:`SHORTCUTS` does."""
@@ -704,15 +696,16 @@ class AppUI:
 
         g = self._guarded
 
+        # async: viser then runs the phases of a drag in order, on its event loop.
         @self.hand_grab.on_drag
         async def _(event: Any) -> None:
             self._dragging_handle = event.phase != "end"
-            self._tell(event, self.drag_by("Hand", np.subtract(event.end_position, event.start_position)))
+            self._run_safely(event, lambda: self.drag_by("Hand", np.subtract(event.end_position, event.start_position)))
 
         @self.goal_grab.on_drag
         async def _(event: Any) -> None:
             self._dragging_goal = event.phase != "end"
-            self._tell(event, self.drag_by("Goal", np.subtract(event.end_position, event.start_position)))
+            self._run_safely(event, lambda: self.drag_by("Goal", np.subtract(event.end_position, event.start_position)))
 
         @g(self.hand_handle.on_update)
         def _(event: Any) -> None:
