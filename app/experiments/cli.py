@@ -19,8 +19,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -92,12 +93,7 @@ def _stack(argv: Sequence[str]) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     print(format_table(results))
-    if args.json:
-        write_output(args.json, json.dumps(results_to_json(results), indent=2))
-        print(f"figures written to {args.json}")
-    if args.plots:
-        for path in save_plots(results, args.plots):
-            print(f"plot written to {path}")
+    _write_outputs(args, lambda: results_to_json(results), lambda folder: save_plots(results, folder))
     return 0 if all(all(v.values()) for v in results.passed().values()) else 1
 
 
@@ -169,12 +165,7 @@ def _drill(argv: Sequence[str]) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     print(format_drilling(results))
-    if args.json:
-        write_output(args.json, json.dumps(drilling_to_json(results), indent=2))
-        print(f"figures written to {args.json}")
-    if args.plots:
-        for path in save_drilling_plots(results, args.plots):
-            print(f"plot written to {path}")
+    _write_outputs(args, lambda: drilling_to_json(results), lambda folder: save_drilling_plots(results, folder))
     return 0 if all(results.passed().values()) else 1
 
 
@@ -206,6 +197,18 @@ def _far_starts(argv: Sequence[str]) -> int:
     demo_v, demo_w, rows = measure_far_starts(args.offset, args.angle, args.starts, args.seed)
     print(format_far_starts(args.offset, args.angle, demo_v, demo_w, rows))
     return 0
+
+
+def _write_outputs(
+    args: argparse.Namespace, figures: Callable[[], dict[str, Any]], plots: Callable[[Path], list[Path]]
+) -> None:
+    """What ``--json FILE`` and ``--plots DIR`` ask of a run: its figures as JSON, its plots."""
+    if args.json:
+        write_output(args.json, json.dumps(figures(), indent=2))
+        print(f"figures written to {args.json}")
+    if args.plots:
+        for path in plots(args.plots):
+            print(f"plot written to {path}")
 
 
 def main(argv: Sequence[str] | None = None) -> None:
