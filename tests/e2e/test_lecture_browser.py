@@ -32,9 +32,9 @@ from harness import (  # noqa: E402
     open_tab,
 )
 
+from app.teaching.ui.app_ui import GOAL_GIZMO_SCALE  # noqa: E402 - the arrows' length the test grabs
+
 PROJECTOR = {"width": 1280, "height": 720}
-#: The app's goal gizmo (app.ui.app_ui): its arrows are this long (m).
-GOAL_GIZMO_SCALE = 0.22
 #: How long the server stays away in the restart test (s): a restart that takes a while.
 SERVER_DOWN_S = float(os.environ.get("SDSRM_E2E_SERVER_DOWN_S", "5"))
 

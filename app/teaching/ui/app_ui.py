@@ -31,6 +31,8 @@ from app.teaching.ui.scene import ELLIPSOID_RADIUS, GOAL_COLOR, PALETTE, SceneVi
 from app.teaching.ui.teaching_view import TeachingView
 from app.teaching.ui.texts import SHORTCUTS, STIFFNESS_LEGEND, shortcuts_markdown, status_box
 
+#: Length (m) of the goal gizmo's arrows: large, so it is grabbed at the first try on a projector.
+GOAL_GIZMO_SCALE = 0.22
 #: How many stiffness ellipsoids are drawn along the predicted path.
 ELLIPSOIDS_ALONG_PATH = 10
 
@@ -676,7 +678,7 @@ class AppUI:
         # Large arrows and rings: grabbed at the first try on a projector.
         self.goal_handle = sc.add_transform_controls(
             "/goal_handle",
-            scale=0.22,
+            scale=GOAL_GIZMO_SCALE,
             line_width=5.0,
             position=gp,
             wxyz=gq,
