@@ -29,6 +29,9 @@ class RuntimeDefaults:
     hand_guiding_stiffness : (float, float)
         Stiffness (N/m, Nm/rad) with which the hand follows the dragged gizmo while the user
         records a demonstration (soft, like a gravity-compensated robot moved by a hand).
+    hand_guiding_time_constant_s : float
+        Low-pass filter (s) between the dragged gizmo and the pose the hand is commanded to, so
+        the hand moves smoothly however the browser's drag events arrive.
     hold_stiffness : (float, float)
         Stiffness (N/m, Nm/rad) with which the app holds the hand when no skill runs.
     approach_stiffness : (float, float)
@@ -50,6 +53,7 @@ class RuntimeDefaults:
     physics_dt_s: float = 1e-3
     goal_stiffness: tuple[float, float] = (1000.0, 150.0)
     hand_guiding_stiffness: tuple[float, float] = (500.0, 40.0)
+    hand_guiding_time_constant_s: float = 0.05
     hold_stiffness: tuple[float, float] = (1000.0, 100.0)
     approach_stiffness: tuple[float, float] = (1500.0, 100.0)
     app_control_dt_s: float = 0.01

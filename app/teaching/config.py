@@ -71,6 +71,8 @@ PLAYBACK_SPEEDS: dict[str, float] = {
     "faster (1.5 times)": 1.5,
 }
 DEFAULT_PLAYBACK_SPEED = "as demonstrated"
+#: Recordings are stopped after this long (s of simulated time).
+MAX_RECORDING_S = 60.0
 #: How long the push arrow stays on screen at least (s of simulated time).
 PUSH_SHOWN_S = 1.5
 #: Goal orientation as roll, pitch, yaw (deg, extrinsic x-y-z) in the GUI's goal fields.

@@ -127,11 +127,12 @@ class Session:
     hold_stiffness : (float, float)
         Stiffness (N/m, Nm/rad) with which the robot holds its pose when nothing moves it.
     handle_time_constant : float
-        Low-pass filter (s) between the handle and the commanded pose.
+        Low-pass filter (s) between the handle and the commanded pose (default
+        ``RUNTIME.hand_guiding_time_constant_s`` of :mod:`app.robot.defaults`).
     auto_play : bool
         Start playback as soon as training ends.
     max_recording_s : float
-        Recordings are stopped after this many seconds.
+        Recordings are stopped after this many seconds (default :data:`app.teaching.config.MAX_RECORDING_S`).
     skill_store : SkillStore, optional
         Where trained skills are saved; default ``skills/`` in the demo folder. Its active skill
         is loaded at construction.
@@ -148,9 +149,9 @@ class Session:
         record_rate: float = RUNTIME.demo_rate_hz,
         follow_stiffness: tuple[float, float] = RUNTIME.hand_guiding_stiffness,
         hold_stiffness: tuple[float, float] = RUNTIME.hold_stiffness,
-        handle_time_constant: float = 0.05,
+        handle_time_constant: float = RUNTIME.hand_guiding_time_constant_s,
         auto_play: bool = True,
-        max_recording_s: float = 60.0,
+        max_recording_s: float = config.MAX_RECORDING_S,
         skill_store: SkillStore | None = None,
         goal_presets: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
     ) -> None:

@@ -26,7 +26,7 @@ def _jog(sim):
         sim,
         follow_stiffness=RUNTIME.hand_guiding_stiffness,
         hold_stiffness=RUNTIME.hold_stiffness,
-        time_constant=0.05,
+        time_constant=RUNTIME.hand_guiding_time_constant_s,
     )
 
 
