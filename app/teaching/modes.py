@@ -7,8 +7,9 @@ A :class:`app.teaching.session.Session` is in exactly one mode at a time:
 ``TrainingMode``   a :class:`app.teaching.training.TrainingJob` runs; the robot holds its pose
 ``PlayingMode``    a :class:`app.teaching.playback.Playback` drives the robot with the learned skill
 
-Every mode has :meth:`before_step` (called before each physics step) and :meth:`after_step`
-(after it), and says what it is doing in words (:meth:`activity`). Beside the modes live the
+Every mode is a :class:`ModeState`: it has :meth:`before_step` (called before each physics step)
+and :meth:`after_step` (after it), says what it is doing in words (:meth:`activity`) and which
+user actions it refuses, with the message the user sees (:meth:`refusal`). Beside the modes live the
 pieces that outlast them: the :class:`HandleJog` (the handle at the hand and the pose commanded
 towards it), the :class:`SkillGoal` (the goal of the skill in memory) and the
 :class:`StartChoice` (where a playback starts).
@@ -16,6 +17,7 @@ towards it), the :class:`SkillGoal` (the goal of the skill in memory) and the
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
@@ -27,6 +29,10 @@ from app.teaching.training import TrainingJob
 from sdsrm.manifolds import quat_slerp
 
 Mode = Literal["idle", "recording", "training", "playing"]
+
+#: What the user may ask for that a mode may refuse. ``"play without a skill"`` is Play while no
+#: skill is in memory (during the first training, say).
+Action = Literal["record", "train", "play", "play without a skill", "stop", "new skill", "load skill"]
 
 #: Goal changes closer together than this (s) are one mark in the plots (a drag sends many).
 GOAL_MARK_MERGE_S = 0.5
@@ -193,7 +199,45 @@ class Mark:
     size: float
 
 
-class IdleMode:
+@dataclass(frozen=True)
+class Refusal:
+    """Why a mode does not do an action now: the message the user sees and its level."""
+
+    level: Literal["info", "warning"]
+    text: str
+
+
+class ModeState:
+    """What every mode has: a name, the per-step work and the actions it refuses.
+
+    Each mode lists its refusals in :attr:`refusals`; an action it does not list is done (the
+    session may still stop the mode first, e.g. a playback before a recording).
+    """
+
+    name: ClassVar[Mode]
+    #: the actions this mode refuses, with what the user is told
+    refusals: ClassVar[Mapping[Action, Refusal]] = {}
+
+    def before_step(self, dt: float) -> None:
+        """Called before each physics step of ``dt`` seconds."""
+
+    def after_step(self, sim: Any) -> None:
+        """Called after each physics step."""
+
+    def activity(self) -> tuple[str, float | None]:
+        """What the mode is doing, in words, and a progress (0..1) or None."""
+        return "", None
+
+    def refusal(self, action: Action) -> Refusal | None:
+        """Why ``action`` is not done in this mode, or None if it may be."""
+        return self.refusals.get(action)
+
+
+#: The answer to Stop when nothing records or plays.
+_NOTHING_TO_STOP = Refusal("info", "Nothing to stop")
+
+
+class IdleMode(ModeState):
     """The robot holds its pose; the handle jogs it.
 
     Parameters
@@ -202,6 +246,7 @@ class IdleMode:
     """
 
     name: ClassVar[Mode] = "idle"
+    refusals: ClassVar[Mapping[Action, Refusal]] = {"stop": _NOTHING_TO_STOP}
 
     def __init__(self, jog: HandleJog) -> None:
         self.jog = jog
@@ -218,7 +263,7 @@ class IdleMode:
         return "", None
 
 
-class RecordingMode:
+class RecordingMode(ModeState):
     """The robot follows the handle and its hand pose is sampled.
 
     Parameters
@@ -233,6 +278,12 @@ class RecordingMode:
     """
 
     name: ClassVar[Mode] = "recording"
+    refusals: ClassVar[Mapping[Action, Refusal]] = {
+        "record": Refusal("info", "Already recording: drag the handle, then press Stop"),
+        "train": Refusal("warning", "Stop the recording before training"),
+        "play": Refusal("warning", "Stop the recording before playing"),
+        "new skill": Refusal("warning", "Wait until the recording ends"),
+    }
 
     def __init__(self, jog: HandleJog, recorder: Recorder, sim: Any, max_duration_s: float) -> None:
         self.jog = jog
@@ -263,7 +314,7 @@ class RecordingMode:
         return f"{self.recorder.elapsed:.1f} s, {self.recorder.n_samples} samples", None
 
 
-class TrainingMode:
+class TrainingMode(ModeState):
     """A training job runs in its thread; the robot holds its pose.
 
     Parameters
@@ -273,6 +324,16 @@ class TrainingMode:
     """
 
     name: ClassVar[Mode] = "training"
+    # The skill in memory is about to change: nothing may start, nor replace it.
+    refusals: ClassVar[Mapping[Action, Refusal]] = {
+        "record": Refusal("warning", "Wait until training ends before recording"),
+        "train": Refusal("info", "Training is already running"),
+        "play": Refusal("warning", "Wait until training ends"),
+        "play without a skill": Refusal("warning", "Training is still running"),
+        "stop": _NOTHING_TO_STOP,
+        "new skill": Refusal("warning", "Wait until the training ends"),
+        "load skill": Refusal("warning", "Wait until training ends"),
+    }
 
     def __init__(self, job: TrainingJob) -> None:
         self.job = job
@@ -288,7 +349,7 @@ class TrainingMode:
         return self.job.message, float(self.job.progress)
 
 
-class PlayingMode:
+class PlayingMode(ModeState):
     """A playback drives the robot; pushes and goal changes are marked for the plots.
 
     Parameters
@@ -338,7 +399,3 @@ class PlayingMode:
             self.marks[self.marks.index(last)] = Mark(last.t, "goal", last.size + moved)
         elif moved > 0.0:
             self.marks.append(Mark(t, "goal", moved))
-
-
-#: Any of the modes.
-ModeState = IdleMode | RecordingMode | TrainingMode | PlayingMode

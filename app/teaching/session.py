@@ -46,6 +46,7 @@ from app.teaching.modes import (
     FIRST_DEMO_START,
     HAND_START,
     START_WORDS,
+    Action,
     HandleJog,
     IdleMode,
     Mark,
@@ -356,6 +357,12 @@ class Session:
         with self.lock:
             return self._log.notify(level, text)
 
+    def _refused(self, action: Action) -> Notice | None:
+        """The notice of the current mode's refusal of ``action`` (see :meth:`app.teaching.modes.ModeState.refusal`),
+        or None if the mode lets it be done (lock held)."""
+        refusal = self._mode.refusal(action)
+        return None if refusal is None else self.notify(refusal.level, refusal.text)
+
     # ------------------------------------------------------------------------------------------
     # demos (see :class:`app.teaching.demos.DemoLibrary`)
     def reload(self) -> list[str]:
@@ -403,9 +410,7 @@ class Session:
     def new_skill(self) -> Notice:
         """Start a fresh set of demos: the visible ones are hidden (kept, and shown again at will)."""
         with self.lock:
-            if self.mode in ("recording", "training"):
-                return self.notify("warning", f"Wait until the {self.mode} ends")
-            return self.library.put_aside()
+            return self._refused("new skill") or self.library.put_aside()
 
     def import_bytes(self, filename: str, data: bytes) -> Notice:
         """Import demos from an uploaded file (JSON demo, JSON bundle or .npz)."""
@@ -436,12 +441,10 @@ class Session:
     def start_recording(self) -> Notice:
         """Start sampling the hand; drag the handle to guide the robot."""
         with self.lock:
-            if self.mode == "recording":
-                return self.notify("info", "Already recording: drag the handle, then press Stop")
-            if self.mode == "training":
-                return self.notify("warning", "Wait until training ends before recording")
-            if self.mode == "playing":
-                self._stop_playback("Playback stopped for recording")
+            refused = self._refused("record")
+            if refused is not None:
+                return refused
+            self._stop_playback("Playback stopped for recording")
             self._mode = RecordingMode(self._jog, self.recorder, self.sim, self.max_recording_s)
             return self.notify("info", "Recording: drag the handle at the hand, then press Stop")
 
@@ -501,10 +504,9 @@ class Session:
         with self.lock:
             self.train_pressed_wall = time.perf_counter()
             self.latency_train_to_motion = None
-            if self.mode == "training":
-                return self.notify("info", "Training is already running")
-            if self.mode == "recording":
-                return self.notify("warning", "Stop the recording before training")
+            refused = self._refused("train")
+            if refused is not None:
+                return refused
             demos = self.visible_demos()
             if not demos:
                 hidden = len(self.demos)
@@ -513,8 +515,7 @@ class Session:
             spread = demo_end_spread(demos)
             if spread is not None:
                 self.notify("warning", spread)
-            if self.mode == "playing":
-                self._stop_playback("Playback stopped for training")
+            self._stop_playback("Playback stopped for training")
             job = TrainingJob(demos, **self.train_params, skill_factory=self.skill_factory, on_done=self._on_trained)
             self._last_job = job
             self._mode = TrainingMode(job)
@@ -574,7 +575,8 @@ class Session:
             self.skill_records = records
             for msg in problems:
                 self.notify("warning", msg)
-            if loaded is not None and self.mode not in ("training", "playing"):
+            # The active skill does not replace one that trains or plays.
+            if loaded is not None and not isinstance(self._mode, (TrainingMode, PlayingMode)):
                 self._use_skill(loaded[0], loaded[1], self._prepared(loaded[1]))
                 self._adopt_train_params(loaded[1])
             self._log.changed()
@@ -673,8 +675,9 @@ class Session:
             record = self.skill_by_uid(uid)
             if record is None:
                 return self.notify("error", "No such skill (was it deleted in another tab?)")
-            if self.mode == "training":
-                return self.notify("warning", "Wait until training ends")
+            refused = self._refused("load skill")
+            if refused is not None:
+                return refused
         # The model file is read without the lock.
         try:
             model = self.skill_store.read_model(record.uid)
@@ -684,10 +687,10 @@ class Session:
             )
         prepared = self._prepared(record)
         with self.lock:
-            if self.mode == "training":
-                return self.notify("warning", "Wait until training ends")
-            if self.mode == "playing":
-                self._stop_playback(None)
+            refused = self._refused("load skill")
+            if refused is not None:
+                return refused
+            self._stop_playback(None)
             self._use_skill(model, record, prepared)
             self._adopt_train_params(record)
             try:
@@ -744,8 +747,7 @@ class Session:
             text = f"Deleted the skill {record.name!r} (its files were moved to {where})"
             if self.skill_record is not record:
                 return self.notify("info", text)
-            if self.mode == "playing":
-                self._stop_playback(None)
+            self._stop_playback(None)
             self.skill, self.skill_record, self.report = None, None, {}
             self.skill_demos_prepared = None
             self._goal.forget_learned()
@@ -798,14 +800,13 @@ class Session:
             if start is not None and choice not in self.start_options():
                 return self.notify("warning", f"Cannot start from {start!r}: choose one of the listed starts")
             if self.skill is None:
-                msg = "Training is still running" if self.mode == "training" else "Train a skill first (press Train)"
-                return self.notify("warning", msg)
-            if self.mode == "recording":
-                return self.notify("warning", "Stop the recording before playing")
-            if self.mode == "training":
-                return self.notify("warning", "Wait until training ends")
-            if isinstance(self._mode, PlayingMode):
-                self._stop_playback(None)
+                return self._refused("play without a skill") or self.notify(
+                    "warning", "Train a skill first (press Train)"
+                )
+            refused = self._refused("play")
+            if refused is not None:
+                return refused
+            self._stop_playback(None)
             choice = choice or self.start_choice
             try:
                 playback = Playback(self.skill, self.sim, start_pose=self._start_pose(choice))
@@ -825,7 +826,7 @@ class Session:
         return f"start of {demo.name if demo is not None else choice.demo_uid}"
 
     def _stop_playback(self, message: str | None) -> None:
-        """End the playback, hold the hand where it is and go idle (lock held)."""
+        """If a playback runs: end it, hold the hand where it is and go idle (lock held)."""
         if not isinstance(self._mode, PlayingMode):
             return
         self._mode.stop(message or "Stopped")
@@ -837,12 +838,13 @@ class Session:
     def stop(self) -> Notice:
         """The Stop button: end the recording or the playback."""
         with self.lock:
-            if self.mode == "recording":
+            refused = self._refused("stop")
+            if refused is not None:
+                return refused
+            if isinstance(self._mode, RecordingMode):
                 return self.stop_recording()
-            if self.mode == "playing":
-                self._stop_playback(None)
-                return self.notify("info", "Playback stopped")
-            return self.notify("info", "Nothing to stop")
+            self._stop_playback(None)
+            return self.notify("info", "Playback stopped")
 
     def set_speed(self, choice: str) -> Notice:
         """Play at one of the speeds of :data:`app.teaching.config.PLAYBACK_SPEEDS` (also during playback)."""

@@ -1,6 +1,9 @@
 """The mode objects and what outlasts them, each on its own with the fake simulation."""
 
+from typing import get_args
+
 import numpy as np
+import pytest
 from fakes import GOAL_P, GOAL_Q, FakeSim, FakeSkill
 
 from app.robot.defaults import RUNTIME
@@ -8,10 +11,13 @@ from app.teaching.modes import (
     FIRST_DEMO_START,
     HAND_START,
     START_WORDS,
+    Action,
     HandleJog,
     IdleMode,
+    ModeState,
     PlayingMode,
     RecordingMode,
+    Refusal,
     SkillGoal,
     StartChoice,
     TrainingMode,
@@ -110,3 +116,49 @@ def test_start_choices_are_values():
     assert START_WORDS == {"current pose": HAND_START, "first demo": FIRST_DEMO_START}
     assert StartChoice("demo", "demo-0001") == StartChoice("demo", "demo-0001")
     assert StartChoice("demo", "demo-0001") != StartChoice("demo", "demo-0002")
+
+
+#: What each mode refuses, word for word; every action not listed is done.
+REFUSALS: dict[str, dict[str, tuple[str, str]]] = {
+    "idle": {"stop": ("info", "Nothing to stop")},
+    "recording": {
+        "record": ("info", "Already recording: drag the handle, then press Stop"),
+        "train": ("warning", "Stop the recording before training"),
+        "play": ("warning", "Stop the recording before playing"),
+        "new skill": ("warning", "Wait until the recording ends"),
+    },
+    "training": {
+        "record": ("warning", "Wait until training ends before recording"),
+        "train": ("info", "Training is already running"),
+        "play": ("warning", "Wait until training ends"),
+        "play without a skill": ("warning", "Training is still running"),
+        "stop": ("info", "Nothing to stop"),
+        "new skill": ("warning", "Wait until the training ends"),
+        "load skill": ("warning", "Wait until training ends"),
+    },
+    "playing": {},
+}
+
+
+def _modes() -> list[ModeState]:
+    sim = FakeSim()
+    return [
+        IdleMode(_jog(sim)),
+        RecordingMode(_jog(sim), Recorder(50.0), sim, max_duration_s=1.0),
+        TrainingMode(TrainingJob([], skill_factory=lambda **p: FakeSkill(**p))),
+        PlayingMode(Playback(_skill(), sim)),
+    ]
+
+
+@pytest.mark.parametrize("action", get_args(Action))
+def test_each_mode_refuses_what_it_should_with_the_message_the_user_sees(action):
+    modes = _modes()
+    assert sorted(m.name for m in modes) == sorted(REFUSALS)
+    for mode in modes:
+        expected = REFUSALS[mode.name].get(action)
+        assert mode.refusal(action) == (None if expected is None else Refusal(*expected)), (mode.name, action)
+
+
+def test_the_refusal_table_names_only_actions():
+    assert {a for table in REFUSALS.values() for a in table} <= set(get_args(Action))
+    assert all(set(type(m).refusals) <= set(get_args(Action)) for m in _modes())

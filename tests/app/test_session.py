@@ -228,3 +228,47 @@ def test_corrupt_file_reported(tmp_path):
     s = make_session(tmp_path)
     assert any("demo-0001.json" in n.text and n.level == "warning" for n in s.notices)
     assert (tmp_path / "demo-0001.json").read_text() == "{not json"
+
+
+class GatedSkill(FakeSkill):
+    """Trains only once :attr:`gate` is set, so a test sees the session in training."""
+
+    gate = threading.Event()
+
+    def fit(self, positions, orientations, dt):
+        assert self.gate.wait(JOB_S)
+        return super().fit(positions, orientations, dt)
+
+
+def test_the_session_tells_the_mode_s_refusal_and_stays_in_the_mode(tmp_path):
+    s = make_session(tmp_path, auto_play=False, skill_factory=lambda **p: GatedSkill(**p))
+    assert s.stop().text == "Nothing to stop" and s.mode == "idle"
+    record(s)
+    s.start_recording()
+    for action, level, text in [
+        (s.start_recording, "info", "Already recording: drag the handle, then press Stop"),
+        (s.train, "warning", "Stop the recording before training"),
+        (s.new_skill, "warning", "Wait until the recording ends"),
+        (s.play, "warning", "Train a skill first (press Train)"),  # no skill yet: that comes first
+    ]:
+        n = action()
+        assert (n.level, n.text) == (level, text) and s.mode == "recording"
+    s.stop()
+    GatedSkill.gate.clear()
+    try:
+        assert s.train().ok and s.mode == "training"
+        for action, level, text in [
+            (s.start_recording, "warning", "Wait until training ends before recording"),
+            (s.train, "info", "Training is already running"),
+            (s.play, "warning", "Training is still running"),
+            (s.stop, "info", "Nothing to stop"),
+            (s.new_skill, "warning", "Wait until the training ends"),
+        ]:
+            n = action()
+            assert (n.level, n.text) == (level, text) and s.mode == "training"
+    finally:
+        GatedSkill.gate.set()
+    assert s.job.wait(JOB_S) and wait_mode(s, "idle") and s.skill is not None
+    s.start_recording()
+    n = s.play()
+    assert (n.level, n.text) == ("warning", "Stop the recording before playing") and s.mode == "recording"
