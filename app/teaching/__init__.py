@@ -3,6 +3,7 @@
 - :mod:`app.teaching.storage`   demonstrations on disk (atomic, one file per demo, never overwritten)
 - :mod:`app.teaching.demos`     the demo list of a session: add, rename, hide, delete, undo, import
 - :mod:`app.teaching.skills`    trained skills on disk (model file, description with copies of its demos)
+- :mod:`app.teaching.skill_library`  the skill in memory and the saved skills: train, save, load, rename, delete
 - :mod:`app.teaching.recorder`  kinesthetic-style sampling of the simulated hand, pauses cut
 - :mod:`app.teaching.training`  a background training job around :class:`sdsrm.skill.PoseSkill`
 - :mod:`app.teaching.playback`  the learned skill driving the simulated Panda (through the robot's runner)

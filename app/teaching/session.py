@@ -5,13 +5,17 @@
 pieces that each own a part of the state:
 
 - :class:`app.teaching.demos.DemoLibrary`: the demonstrations (through a :class:`app.teaching.storage.DemoStore`);
+- :class:`app.teaching.skill_library.SkillLibrary`: the trained skill in memory and the saved skills
+  (through a :class:`app.teaching.skills.SkillStore`); what depends on the mode (a playback stops
+  before its skill is replaced or deleted, a training refuses a load, a loaded skill's training
+  parameters) it asks of the session through small callbacks;
 - one mode object of :mod:`app.teaching.modes` at a time (idle, recording, training, playing), each with
-  its own state and per-step work, beside the :class:`app.teaching.modes.HandleJog` and the
-  :class:`app.teaching.modes.SkillGoal`, which outlast the modes;
+  its own state and per-step work and the actions it refuses (:meth:`app.teaching.modes.ModeState.refusal`,
+  which the session asks before each action), beside the
+  :class:`app.teaching.modes.HandleJog` and the :class:`app.teaching.modes.SkillGoal` (shared with the
+  skill library), which outlast the modes;
 - :class:`app.teaching.loop.RealtimeLoop`: the loop thread, its listeners and what it measures;
-- :class:`app.teaching.notices.MessageLog`: the messages and the status line;
-- the trained skill in memory and the saved skills (through a :class:`app.teaching.skills.SkillStore`),
-  kept here because training, loading and deleting a skill all change the mode and the goal.
+- :class:`app.teaching.notices.MessageLog`: the messages and the status line.
 
 Viser runs GUI callbacks in a thread pool and the simulation loop runs in its own thread, so
 every method takes one lock, shared by the pieces. User mistakes never raise: each action
@@ -28,7 +32,6 @@ writes it once the folder is writable.
 
 from __future__ import annotations
 
-import copy
 import threading
 import time
 from collections import deque
@@ -61,12 +64,11 @@ from app.teaching.modes import (
 from app.teaching.notices import Level, MessageLog, Notice
 from app.teaching.playback import Playback
 from app.teaching.recorder import Recorder, RecordingTooShort
+from app.teaching.skill_library import SkillLibrary
 from app.teaching.skills import SkillRecord, SkillStore
-from app.teaching.storage import Demo, DemoStore, unique_name
-from app.teaching.text import name_problem
-from app.teaching.training import SkillFactory, TrainingJob, prepare_demos
+from app.teaching.storage import Demo, DemoStore
+from app.teaching.training import SkillFactory, TrainingJob
 from app.teaching.view import Frame, PreparedDemos, SessionView
-from sdsrm.fileio import ModelFileError
 from sdsrm.manifolds import UnitQuaternion
 
 __all__ = [
@@ -171,17 +173,6 @@ class Session:
             )
             for name, (p, q) in (goal_presets or {}).items()
         }
-        # the skill in memory and the saved ones
-        self.skill: Any = None
-        self.report: dict[str, Any] = {}
-        self.skill_store = skill_store if skill_store is not None else SkillStore(store.folder / "skills")
-        #: the saved skills, as listed in the GUI
-        self.skill_records: list[SkillRecord] = []
-        #: what is known about the skill in memory (``uid`` empty while it is not saved)
-        self.skill_record: SkillRecord | None = None
-        #: the demos the skill in memory was trained on, as the learner saw them (teaching view)
-        self.skill_demos_prepared: PreparedDemos | None = None
-        self._skill_names_being_written: set[str] = set()
         self.train_params: dict[str, Any] = dict(
             n_components=int(config.GAUSSIANS.default),
             gain=None,
@@ -195,6 +186,14 @@ class Session:
         self._jog.hold_hand()
         self._mode: ModeState = IdleMode(self._jog)
         self._goal = SkillGoal()
+        self.skill_library = SkillLibrary(
+            skill_store if skill_store is not None else SkillStore(store.folder / "skills"),
+            self.lock,
+            self._log,
+            self._goal,
+            release=lambda: self._stop_playback(None),
+            on_loaded=self._adopt_train_params,
+        )
         self._last_job: TrainingJob | None = None
         self._last_playing: PlayingMode | None = None
         self.start_choice: StartChoice = FIRST_DEMO_START
@@ -239,6 +238,36 @@ class Session:
     def deleted(self) -> list[tuple[Demo, Any]]:
         """Deleted demos and where their files went (last one last)."""
         return self.library.deleted
+
+    @property
+    def skill(self) -> Any:
+        """The skill in memory, or None."""
+        return self.skill_library.skill
+
+    @property
+    def report(self) -> dict[str, Any]:
+        """The training report of the skill in memory (the library's dict: do not change it)."""
+        return self.skill_library.report
+
+    @property
+    def skill_record(self) -> SkillRecord | None:
+        """What is known about the skill in memory (``uid`` empty while it is not saved)."""
+        return self.skill_library.record
+
+    @property
+    def skill_demos_prepared(self) -> PreparedDemos | None:
+        """The demos the skill in memory was trained on, as the learner saw them (teaching view)."""
+        return self.skill_library.demos_prepared
+
+    @property
+    def skill_records(self) -> list[SkillRecord]:
+        """The saved skills, as listed in the GUI (the library's list: do not change it)."""
+        return self.skill_library.records
+
+    @property
+    def skill_store(self) -> SkillStore:
+        """Where the skills live on disk."""
+        return self.skill_library.store
 
     @property
     def notices(self) -> deque[Notice]:
@@ -531,79 +560,33 @@ class Session:
             if job.status != "done":
                 self.notify("error", job.message)
                 return
-            names = [r.name for r in self.skill_records] + sorted(self._skill_names_being_written)
-            record = SkillRecord(
-                name=unique_name(f"skill {len(self.skill_records) + 1}", names),
-                train_params=dict(job.params),
-                report=dict(job.report),
-                demos=self.library.as_saved_in_skill(job.demos),
-            )
-            self._use_skill(job.skill, record, job.prepared)
-            to_save = self._skill_for_file()
+            to_save, record = self.skill_library.use_trained(job, self.library.as_saved_in_skill(job.demos))
             self.notify("success", job.message)
             if self.auto_play:
                 self.play()
         # The playback runs while the files are written.
-        self._save_skill_files(to_save, record, replaces=record)
-
-    def _use_skill(self, skill: Any, record: SkillRecord, prepared: PreparedDemos | None) -> None:
-        """Make ``skill`` the one in memory (call with the lock held)."""
-        self.skill = skill
-        self.report = dict(record.report)
-        self.skill_record = record
-        self.skill_demos_prepared = prepared
-        self._goal.adopt(skill)
-        self._log.changed()
+        self.skill_library.save_files(to_save, record, replaces=record)
 
     # ------------------------------------------------------------------------------------------
-    # saved skills
+    # saved skills (see :class:`app.teaching.skill_library.SkillLibrary`)
     def reload_skills(self) -> list[str]:
         """(Re)read the list of saved skills and load the active one; returns the messages."""
-        records, problems = self.skill_store.load()
-        active, more = self.skill_store.active()
-        problems += more
-        loaded: tuple[Any, SkillRecord] | None = None
-        record = next((r for r in records if r.uid == active), None)
-        if active is not None and record is None:
-            problems.append(f"The active skill {active} is not among the saved skills; no skill was loaded")
-        elif record is not None:
-            try:
-                loaded = (self.skill_store.read_model(record.uid), record)
-            except (ModelFileError, OSError) as exc:
-                problems.append(f"Skipped the skill {record.name!r}: {exc}. The file was left untouched.")
-        with self.lock:
-            self.skill_records = records
-            for msg in problems:
-                self.notify("warning", msg)
-            # The active skill does not replace one that trains or plays.
-            if loaded is not None and not isinstance(self._mode, (TrainingMode, PlayingMode)):
-                self._use_skill(loaded[0], loaded[1], self._prepared(loaded[1]))
-                self._adopt_train_params(loaded[1])
-            self._log.changed()
-        return problems
+        # The active skill does not replace one that trains or plays.
+        return self.skill_library.reload(may_use=lambda: not isinstance(self._mode, (TrainingMode, PlayingMode)))
 
     def skills(self) -> list[SkillRecord]:
         """The saved skills, in file order."""
         with self.lock:
-            return list(self.skill_records)
+            return list(self.skill_library.records)
 
     def skill_by_uid(self, uid: str) -> SkillRecord | None:
         """The saved skill with this uid, or None."""
-        with self.lock:
-            return next((r for r in self.skill_records if r.uid == uid), None)
+        return self.skill_library.get(uid)
 
     @property
     def skill_saved(self) -> bool:
         """Whether the skill in memory is saved (False when there is none)."""
-        with self.lock:
-            return self.skill_record is not None and bool(self.skill_record.uid)
-
-    @staticmethod
-    def _prepared(record: SkillRecord) -> PreparedDemos | None:
-        try:
-            return prepare_demos(record.demos)
-        except ValueError:  # a skill saved without its demos
-            return None
+        return self.skill_library.saved
 
     def _adopt_train_params(self, record: SkillRecord) -> None:
         """Take the training parameters of a loaded skill for the next training, where valid."""
@@ -613,149 +596,21 @@ class Session:
         except InputError:
             pass  # the sliders keep their values; the skill itself is loaded as it was saved
 
-    def _skill_for_file(self) -> Any:
-        """A copy of the skill in memory with its learned goal, for writing while it plays (lock held)."""
-        model = copy.deepcopy(self.skill)
-        if self._goal.learned is not None:
-            model.goal_position, model.goal_orientation = (x.copy() for x in self._goal.learned)
-        return model
-
-    def _save_skill_files(self, model: Any, record: SkillRecord, *, replaces: SkillRecord) -> Notice:
-        """Write ``model`` as a new skill without the lock; if the skill in memory is still the
-        one described by ``replaces``, the new record describes it and becomes the active one."""
-        with self.lock:
-            self._skill_names_being_written.add(record.name)
-        try:
-            stored = self.skill_store.add(model, record)
-        except Exception as exc:  # noqa: BLE001 - a disk or learner error must not lose the skill in memory
-            return self.notify(
-                "error",
-                f"Could not save the skill {record.name!r} ({type(exc).__name__}: {exc}). "
-                "The skill in memory is kept until the app stops: press Save as to try "
-                "again",
-            )
-        finally:
-            with self.lock:
-                self._skill_names_being_written.discard(record.name)
-        with self.lock:
-            self.skill_records.append(stored)
-            self._log.changed()
-            where = self.skill_store.model_path(stored.uid)
-            if self.skill_record is not replaces:  # trained or loaded another one meanwhile
-                return self.notify("success", f"Saved the skill {stored.name!r} ({where})")
-            self.skill_record = stored
-            try:
-                self.skill_store.set_active(stored.uid)
-            except OSError as exc:
-                return self.notify(
-                    "warning",
-                    f"Saved the skill {stored.name!r} ({where}), but could not mark it "
-                    f"as the one to load on start ({exc})",
-                )
-            return self.notify("success", f"Saved the skill {stored.name!r} ({where}); it is loaded on start")
-
     def save_skill(self, name: str | None = None) -> Notice:
         """Save the skill in memory under a new name (default: its own) and make that the active one."""
-        with self.lock:
-            current = self.skill_record
-            if self.skill is None or current is None:
-                return self.notify("warning", "No skill to save: train one first (press Train)")
-            name = current.name if name is None else name
-            problem = name_problem(name)
-            if problem:
-                return self.notify("warning", f"Not saved: {problem}")
-            taken = [r.name for r in self.skill_records] + sorted(self._skill_names_being_written)
-            record = current.copy(name=unique_name(name.strip(), taken), uid="")
-            model = self._skill_for_file()
-        return self._save_skill_files(model, record, replaces=current)
+        return self.skill_library.save(name)
 
     def load_skill(self, uid: str) -> Notice:
-        """Make a saved skill the one in memory and the active one (a playback stops)."""
-        with self.lock:
-            record = self.skill_by_uid(uid)
-            if record is None:
-                return self.notify("error", "No such skill (was it deleted in another tab?)")
-            refused = self._refused("load skill")
-            if refused is not None:
-                return refused
-        # The model file is read without the lock.
-        try:
-            model = self.skill_store.read_model(record.uid)
-        except (ModelFileError, OSError) as exc:
-            return self.notify(
-                "error", f"Could not load the skill {record.name!r}: {exc}. The file was left untouched."
-            )
-        prepared = self._prepared(record)
-        with self.lock:
-            refused = self._refused("load skill")
-            if refused is not None:
-                return refused
-            self._stop_playback(None)
-            self._use_skill(model, record, prepared)
-            self._adopt_train_params(record)
-            try:
-                self.skill_store.set_active(record.uid)
-            except OSError as exc:
-                return self.notify(
-                    "warning",
-                    f"Loaded the skill {record.name!r}, but could not mark it as the one to load on start ({exc})",
-                )
-            return self.notify("success", f"Loaded the skill {record.name!r}: press Play")
+        """Make a saved skill the one in memory and the active one (a playback stops; refused while training)."""
+        return self.skill_library.load(uid, refusal=lambda: self._refused("load skill"))
 
     def rename_skill(self, uid: str, name: str) -> Notice:
         """Rename a saved skill (names stay unique)."""
-        problem = name_problem(name)
-        if problem:
-            return self.notify("warning", f"Not renamed: {problem}")
-        with self.lock:
-            record = self.skill_by_uid(uid)
-            if record is None:
-                return self.notify("error", "No such skill (was it deleted in another tab?)")
-            name = name.strip()
-            if name == record.name:
-                return self.notify("info", f"The skill is already named {name!r}")
-            taken = [r.name for r in self.skill_records if r.uid != uid] + sorted(self._skill_names_being_written)
-            updated = record.copy(name=unique_name(name, taken))
-            self._skill_names_being_written.add(updated.name)
-        try:
-            self.skill_store.update(updated)  # the description holds the demo copies: without the lock
-        except OSError as exc:
-            return self.notify("error", f"Could not rename the skill {record.name!r}: {exc}")
-        finally:
-            with self.lock:
-                self._skill_names_being_written.discard(updated.name)
-        with self.lock:
-            if record in self.skill_records:
-                self.skill_records[self.skill_records.index(record)] = updated
-            if self.skill_record is record:
-                self.skill_record = updated
-            self._log.changed()
-            return self.notify("success", f"Renamed the skill {record.name!r} to {updated.name!r}")
+        return self.skill_library.rename(uid, name)
 
     def delete_skill(self, uid: str) -> Notice:
-        """Delete a saved skill: its files move to ``trash/``; if it is in memory it is unloaded."""
-        with self.lock:
-            record = self.skill_by_uid(uid)
-            if record is None:
-                return self.notify("error", "No such skill (was it deleted in another tab?)")
-            try:
-                where = self.skill_store.delete(uid)
-            except OSError as exc:
-                return self.notify("error", f"Could not delete the skill {record.name!r}: {exc}")
-            self.skill_records.remove(record)
-            self._log.changed()
-            text = f"Deleted the skill {record.name!r} (its files were moved to {where})"
-            if self.skill_record is not record:
-                return self.notify("info", text)
-            self._stop_playback(None)
-            self.skill, self.skill_record, self.report = None, None, {}
-            self.skill_demos_prepared = None
-            self._goal.forget_learned()
-            try:
-                self.skill_store.set_active(None)
-            except OSError as exc:
-                return self.notify("warning", f"{text}; it was in use and is unloaded, but {exc}")
-            return self.notify("info", f"{text}; it was in use and is unloaded: train or load another")
+        """Delete a saved skill: its files move to ``trash/``; if it is in memory it is unloaded (a playback stops)."""
+        return self.skill_library.delete(uid)
 
     # ------------------------------------------------------------------------------------------
     # playback

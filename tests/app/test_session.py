@@ -81,13 +81,13 @@ def test_train_to_motion_is_measured_while_the_skill_files_are_still_written(tmp
     s = make_session(tmp_path)
     record(s)
     played = threading.Event()
-    save = s._save_skill_files
+    save = s.skill_library.save_files
 
     def slow_save(*args, **kwargs):  # the training thread writes files after the playback began
         played.wait(JOB_S)
         return save(*args, **kwargs)
 
-    s._save_skill_files = slow_save
+    s.skill_library.save_files = slow_save
     s.train()
     assert wait_mode(s, "playing")
     for _ in range(20):
