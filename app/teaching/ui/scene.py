@@ -15,6 +15,7 @@ import trimesh
 import viser
 
 from app.teaching.storage import Demo
+from app.teaching.ui.meshes import DISPLAY_CELL_M, merge_by_material, simplify_mesh
 from sdsrm.manifolds import quat_from_matrix, quat_multiply, quat_to_matrix
 
 #: Demo colours (RGB), cycled.
@@ -95,9 +96,14 @@ class RobotMeshes:
         Loaded with its visual meshes (see :func:`app.robot.load_visual_urdf`).
     root : str
         Scene node under which the links are added.
+    cell : float
+        The meshes are drawn with their vertices clustered on a grid of this many metres
+        (:func:`app.teaching.ui.meshes.simplify_mesh`; 0 draws them as they are).
     """
 
-    def __init__(self, server: viser.ViserServer, urdf: Any, root: str = "/robot") -> None:
+    def __init__(
+        self, server: viser.ViserServer, urdf: Any, root: str = "/robot", *, cell: float = DISPLAY_CELL_M
+    ) -> None:
         graph = urdf.scene.graph
         by_link: dict[str, list[str]] = {}
         for node in graph.nodes_geometry:
@@ -107,14 +113,15 @@ class RobotMeshes:
         self.frames = []
         for link in self.links:
             frame = server.scene.add_frame(f"{root}/{link}", show_axes=False)
+            placed = []
             for node in by_link[link]:
                 local, geometry = graph.get(frame_to=node, frame_from=link)
-                server.scene.add_mesh_trimesh(
-                    f"{root}/{link}/{node}",
-                    urdf.scene.geometry[geometry],
-                    wxyz=quat_from_matrix(local[:3, :3]),
-                    position=local[:3, 3],
-                )
+                mesh = urdf.scene.geometry[geometry].copy()
+                mesh.apply_transform(local)
+                placed.append(mesh)
+            # A browser draws each mesh on its own: one mesh per material of the link.
+            for i, mesh in enumerate(merge_by_material(placed)):
+                server.scene.add_mesh_trimesh(f"{root}/{link}/part{i}", simplify_mesh(mesh, cell))
             self.frames.append(frame)
 
     def update(self, poses: Mapping[str, tuple[np.ndarray, np.ndarray]]) -> None:
