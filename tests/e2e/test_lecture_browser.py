@@ -1,6 +1,7 @@
 """End to end, what a teacher needs in front of a class: the common controls fit a 1280x720
 projector, the goal is dragged with the mouse on its handle during playback and the robot goes
-there, and an open tab comes back by itself after the server restarts, with the trained skill.
+there, a 900x600 window still shows the hand and the goal beside the panel, and an open tab comes
+back by itself after the server restarts, with the trained skill.
 
 This module has its own app (``conftest.py``): the last test restarts it.
 """
@@ -104,7 +105,7 @@ def _controls_fit(page, app) -> None:
             assert _inside(page, button), f"{name} ({tab} tab) needs scrolling at 1280x720: {button.bounding_box()}"
 
 
-def test_controls_fit_a_projector_and_the_goal_is_dragged_with_the_mouse(app, open_page):
+def test_controls_fit_a_projector_the_goal_is_dragged_and_a_small_window_shows_the_hand(app, open_page):
     errors: list[str] = []
     page = _open(open_page, app, errors)
     _controls_fit(page, app)
@@ -151,6 +152,23 @@ def test_controls_fit_a_projector_and_the_goal_is_dragged_with_the_mouse(app, op
         lambda: np.linalg.norm(np.array(app.status()["hand_position"]) - new_goal) < 0.01,
         ROBOT_MOVES_S,
     )
+
+    # A small window: the view is framed again (V) so that the hand and the goal are drawn beside the panel.
+    small = {"width": 900, "height": 600}
+    page.set_viewport_size(small)
+    page.keyboard.press("v")
+
+    def framed_camera():
+        cams = [c for c in app.status()["cameras"] if c and abs(c["aspect"] - 1.5) < 0.01]
+        return cams and cams[0]["position"] != camera["position"] and cams[0]
+
+    camera_small = app.waits.until("the view framed for a 900x600 window", framed_camera, UI_REACTION_S)
+    st = app.status()
+    box = page.locator("canvas").first.bounding_box()
+    panel_left = page.get_by_role("tab", name="Play").bounding_box()["x"]
+    px = _project(camera_small, np.array([st["hand_position"], st["goal_position"]]), box)
+    assert np.all(px[:, 0] > 0) and np.all(px[:, 0] < panel_left), f"hand and goal at {px}, panel from x = {panel_left}"
+    assert np.all(px[:, 1] > 0) and np.all(px[:, 1] < small["height"]), px
     assert not errors, errors
 
 

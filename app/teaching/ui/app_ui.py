@@ -26,9 +26,10 @@ from app.teaching.session import DEMONSTRATED_GOAL, Frame, Notice, Session, Sess
 from app.teaching.tangent_space import EXPLANATION, teaching_data
 from app.teaching.text import md
 from app.teaching.training import format_report
+from app.teaching.ui.framing import View, frame_points
 from app.teaching.ui.plots import PlotsPanel
 from app.teaching.ui.scene import ELLIPSOID_RADIUS, GOAL_COLOR, PALETTE, SceneView
-from app.teaching.ui.teaching_view import TeachingView
+from app.teaching.ui.teaching_view import ORIGIN, TeachingView
 from app.teaching.ui.texts import SHORTCUTS, STIFFNESS_LEGEND, shortcuts_markdown, status_box
 
 #: Length (m) of the goal gizmo's arrows: large, so it is grabbed at the first try on a projector.
@@ -114,6 +115,7 @@ class AppUI:
         self._build_gui()
         self._build_handles()
         session.add_frame_listener(self.on_frame)
+        server.on_client_connect(self._frame_when_sized)
 
     # ===================================================================================== GUI
     def _build_gui(self) -> None:
@@ -254,7 +256,9 @@ class AppUI:
         with gui.add_folder("Keys and view", expand_by_default=False):
             gui.add_markdown(shortcuts_markdown())
             self.btn_reset_view = gui.add_button(
-                "Reset view", icon=viser.Icon.FOCUS_CENTERED, hint="Back to the initial camera (V)"
+                "Reset view",
+                icon=viser.Icon.FOCUS_CENTERED,
+                hint="The initial view, with the robot beside the panel (V)",
             )
         self._commands = {label: gui.add_command(label, description=text, hotkey=key) for key, label, text in SHORTCUTS}
 
@@ -590,12 +594,58 @@ class AppUI:
         return self.session.push(f)
 
     def reset_view(self) -> None:
-        """Every tab's camera back to the initial view."""
-        initial = self.server.initial_camera
+        """Every tab's camera back to the initial view, framed for its window (:meth:`framed_view`)."""
         for client in self.server.get_clients().values():
-            client.camera.position = initial.position
-            client.camera.look_at = initial.look_at
-            client.camera.up_direction = (0.0, 0.0, 1.0)
+            self._frame(client)
+
+    def points_to_frame(self) -> np.ndarray:
+        """What a view must show, shape (N, 3): the robot's base and hand, the goal, where the
+        visible demos start and end (the rack is where they end), and the teaching view's origin."""
+        v = self.session.view()
+        hand_p, _ = self.session.hand_pose()
+        points = [np.zeros(3), hand_p, ORIGIN]
+        points += [d.p[i] for d in v.demos if not d.hidden for i in (0, -1)]
+        if v.goal is not None:
+            points.append(v.goal[0])
+        return np.array(points, dtype=float)
+
+    def framed_view(self, width_px: float, height_px: float, fov: float) -> View:
+        """The initial view's direction, placed so :meth:`points_to_frame` are left of the panel
+        in a window of ``width_px`` x ``height_px`` (see :func:`app.teaching.ui.framing.frame_points`)."""
+        initial = self.server.initial_camera
+        start = View(np.asarray(initial.position, float), np.asarray(initial.look_at, float))
+        return frame_points(
+            self.points_to_frame(), start, np.array([0.0, 0.0, 1.0]), fov=fov, width_px=width_px, height_px=height_px
+        )
+
+    def _frame(self, client: Any) -> None:
+        camera = client.camera
+        if camera.update_timestamp == 0.0:  # the tab has not told its window's size yet
+            return
+        view = self.framed_view(camera.image_width, camera.image_height, camera.fov)
+        with client.atomic():
+            camera.up_direction = (0.0, 0.0, 1.0)
+            camera.position = view.position
+            camera.look_at = view.look_at
+
+    def _frame_when_sized(self, client: Any) -> None:
+        """Frame a new tab's view as soon as it tells the size of its window.
+
+        The tab sends its camera before and after it applies the initial view, so each message
+        that reports the initial view is answered with the framed one (a few times at most: the
+        user's own moves never report it again).
+        """
+        initial = self.server.initial_camera
+        tries = [0]
+
+        @client.camera.on_update
+        def _(camera: Any) -> None:
+            at_initial = np.allclose(camera.position, initial.position, atol=1e-4) and np.allclose(
+                camera.look_at, initial.look_at, atol=1e-4
+            )
+            if at_initial and tries[0] < 5:
+                tries[0] += 1
+                self._frame(client)
 
     # ------------------------------------------------------------------------------ the goal
     @property

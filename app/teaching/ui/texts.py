@@ -10,7 +10,7 @@ SHORTCUTS = (
     ("R", "Record / stop recording", "Start a recording, or end and save it"),
     ("P", "Push", "Push the hand with the force and direction of the Push folder"),
     ("G", "Drag goal / hand", "Switch the handle you drag between the goal and the hand"),
-    ("V", "Reset view", "Back to the initial camera"),
+    ("V", "Reset view", "The initial view, with the robot beside the panel"),
 )
 
 STIFFNESS_LEGEND = (
