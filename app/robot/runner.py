@@ -401,14 +401,27 @@ def execute(
     KP, KO = np.vstack([KP, KP[-1]]), np.vstack([KO, KO[-1]])
     KP_mat, KO_mat = np.concatenate([KP_mat, KP_mat[-1:]]), np.concatenate([KO_mat, KO_mat[-1:]])
 
+    result = RunResult(spec, T, P_d, Q_d, P, Q, KP, KO, KP_mat, KO_mat)
+    result.metrics.update(_run_metrics(result, skill_rate_hz, norm_dev, cmd_norm_dev, wall, cpu))
+    if spec.push_force is not None and K_at_push is not None:
+        result.metrics.update(_push_metrics(spec, K_at_push, K_at_push_end))
+    return result
+
+
+def _run_metrics(
+    run: RunResult, skill_rate_hz: float, norm_dev: float, cmd_norm_dev: float, wall: float, cpu: float
+) -> dict[str, Any]:
+    """The metrics of a finished run (see :func:`execute`): errors, tracking, stiffness, times."""
+    spec, T = run.spec, run.t
     goal_p, goal_q = spec.goal_p, spec.goal_q
-    pos_err = np.linalg.norm(P - goal_p, axis=1)
-    ori_err = angle_deg(Q, goal_q)
-    des_pos_err = np.linalg.norm(P_d - goal_p, axis=1)
-    des_ori_err = angle_deg(Q_d, goal_q)
-    track = np.linalg.norm(P_d - P, axis=1)
-    track_o = np.degrees(quat_angle(Q_d, Q))
-    metrics: dict[str, Any] = {
+    pos_err = np.linalg.norm(run.p - goal_p, axis=1)
+    ori_err = angle_deg(run.q, goal_q)
+    des_pos_err = np.linalg.norm(run.p_d - goal_p, axis=1)
+    des_ori_err = angle_deg(run.q_d, goal_q)
+    track = np.linalg.norm(run.p_d - run.p, axis=1)
+    track_o = np.degrees(quat_angle(run.q_d, run.q))
+    KP, KO = run.K_p_eig, run.K_o_eig
+    return {
         "goal_p": goal_p.tolist(),
         "goal_q": goal_q.tolist(),
         "duration_s": float(T[-1]),
@@ -434,23 +447,21 @@ def execute(
         "real_time_factor": float(T[-1] / wall),
         "real_time_factor_cpu": float(T[-1] / cpu) if cpu > 0 else float("inf"),
     }
-    if spec.push_force is not None and K_at_push is not None:
-        f = np.asarray(spec.push_force, dtype=float)
-        metrics.update(
-            {
-                "push_force_n": f.tolist(),
-                "push_start_s": spec.push_start_s,
-                "push_duration_s": spec.push_duration_s,
-                **(
-                    {}
-                    if spec.push_torque is None
-                    else {"push_torque_nm": np.asarray(spec.push_torque, dtype=float).tolist()}
-                ),
-                "push_K_p_eig": np.linalg.eigvalsh(K_at_push).tolist(),
-                "predicted_deflection_m": np.linalg.solve(K_at_push, f).tolist(),
-            }
-        )
-        if K_at_push_end is not None:
-            metrics["push_end_K_p_eig"] = np.linalg.eigvalsh(K_at_push_end).tolist()
-            metrics["predicted_deflection_push_end_m"] = np.linalg.solve(K_at_push_end, f).tolist()
-    return RunResult(spec, T, P_d, Q_d, P, Q, KP, KO, KP_mat, KO_mat, metrics)
+
+
+def _push_metrics(spec: RunSpec, K_at_push: Array, K_at_push_end: Array | None) -> dict[str, Any]:
+    """The metrics of a run's push (see :func:`execute`), from the stiffness at its start and end."""
+    f = np.asarray(spec.push_force, dtype=float)
+    metrics: dict[str, Any] = {
+        "push_force_n": f.tolist(),
+        "push_start_s": spec.push_start_s,
+        "push_duration_s": spec.push_duration_s,
+        "push_K_p_eig": np.linalg.eigvalsh(K_at_push).tolist(),
+        "predicted_deflection_m": np.linalg.solve(K_at_push, f).tolist(),
+    }
+    if spec.push_torque is not None:
+        metrics["push_torque_nm"] = np.asarray(spec.push_torque, dtype=float).tolist()
+    if K_at_push_end is not None:
+        metrics["push_end_K_p_eig"] = np.linalg.eigvalsh(K_at_push_end).tolist()
+        metrics["predicted_deflection_push_end_m"] = np.linalg.solve(K_at_push_end, f).tolist()
+    return metrics

@@ -74,3 +74,9 @@ def test_bad_windows_are_refused(kwargs, match):
 def test_no_points_is_refused():
     with pytest.raises(ValueError, match="points"):
         frame_points(np.zeros((0, 3)), INITIAL, UP, fov=FOV, width_px=900, height_px=600)
+
+
+@pytest.mark.parametrize("width", [float("nan"), float("inf"), -900.0])
+def test_a_forged_window_size_is_refused(width):
+    with pytest.raises(ValueError, match="window"):
+        frame_points(np.zeros((1, 3)), INITIAL, UP, fov=FOV, width_px=width, height_px=600)

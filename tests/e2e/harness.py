@@ -23,11 +23,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import pytest
+
 from app.teaching.screenshot import free_port
 
 try:
     from playwright import sync_api
-except ImportError:  # the test module skips itself and says why
+except ImportError:  # the test modules skip themselves and say why (require_browser)
     sync_api = None
 
 #: Upper bounds of the waits, generous for a loaded 2-core machine; a wait ends as soon as its
@@ -40,6 +42,19 @@ ROBOT_MOVES_S = 90.0
 UI_REACTION_S = 45.0
 #: Bound on one click or fill: a page busy with software WebGL can take long to respond.
 ACTION_S = 90.0
+
+
+def require_browser() -> None:
+    """Skip the calling test module, saying why, without Chromium, playwright or the learner."""
+    from app.teaching.screenshot import CHROMIUM
+
+    if not os.path.exists(CHROMIUM):
+        pytest.skip(
+            f"{CHROMIUM} is not installed (apt-get install -y chromium); browser tests skipped",
+            allow_module_level=True,
+        )
+    pytest.importorskip("playwright.sync_api", reason="pip playwright is not installed")
+    pytest.importorskip("sdsrm.skill", reason="the learner sdsrm.skill is not available")
 
 
 def _app_command() -> list[str]:

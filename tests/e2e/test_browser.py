@@ -9,30 +9,23 @@ because Chromium renders WebGL in software here.
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
-
-from app.teaching.screenshot import CHROMIUM, canvas_is_drawn
-
-pytestmark = pytest.mark.browser
-
-if not os.path.exists(CHROMIUM):
-    pytest.skip(
-        f"{CHROMIUM} is not installed (apt-get install -y chromium); browser tests skipped", allow_module_level=True
-    )
-pytest.importorskip("playwright.sync_api", reason="pip playwright is not installed")
-pytest.importorskip("sdsrm.skill", reason="the learner sdsrm.skill is not available")
-
-from harness import (  # noqa: E402 - after the skips, which explain a missing browser
+from harness import (
     CANVAS_DRAWN_S,
     ROBOT_MOVES_S,
     TRAINED_S,
     UI_REACTION_S,
     open_app_page,
     open_tab,
+    require_browser,
 )
+
+from app.teaching.screenshot import canvas_is_drawn
+
+pytestmark = pytest.mark.browser
+require_browser()
+
 
 SMALL = {"width": 800, "height": 520}  # the panel still shows Train and Play
 

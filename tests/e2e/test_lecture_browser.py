@@ -1,7 +1,8 @@
 """End to end, what a teacher needs in front of a class: the common controls fit a 1280x720
 projector, the goal is dragged with the mouse on its handle during playback and the robot goes
-there, a 900x600 window still shows the hand and the goal beside the panel, and an open tab comes
-back by itself after the server restarts, with the trained skill.
+there, the hand's ball is dragged freely with the mouse, a 900x600 window still shows the hand
+and the goal beside the panel, and an open tab comes back by itself after the server restarts,
+with the trained skill.
 
 This module has its own app (``conftest.py``): the last test restarts it.
 """
@@ -12,26 +13,19 @@ import os
 
 import numpy as np
 import pytest
-
-from app.teaching.screenshot import CHROMIUM
-
-pytestmark = pytest.mark.browser
-
-if not os.path.exists(CHROMIUM):
-    pytest.skip(
-        f"{CHROMIUM} is not installed (apt-get install -y chromium); browser tests skipped", allow_module_level=True
-    )
-pytest.importorskip("playwright.sync_api", reason="pip playwright is not installed")
-pytest.importorskip("sdsrm.skill", reason="the learner sdsrm.skill is not available")
-
-from harness import (  # noqa: E402
+from harness import (
     APP_START_S,
     ROBOT_MOVES_S,
     TRAINED_S,
     UI_REACTION_S,
     open_app_page,
     open_tab,
+    require_browser,
 )
+
+pytestmark = pytest.mark.browser
+require_browser()
+
 
 from app.teaching.ui.app_ui import GOAL_GIZMO_SCALE  # noqa: E402 - the arrows' length the test grabs
 
@@ -105,7 +99,7 @@ def _controls_fit(page, app) -> None:
             assert _inside(page, button), f"{name} ({tab} tab) needs scrolling at 1280x720: {button.bounding_box()}"
 
 
-def test_controls_fit_a_projector_the_goal_is_dragged_and_a_small_window_shows_the_hand(app, open_page):
+def test_projector_controls_mouse_drags_of_goal_and_hand_and_a_small_window(app, open_page):
     errors: list[str] = []
     page = _open(open_page, app, errors)
     _controls_fit(page, app)
@@ -152,6 +146,31 @@ def test_controls_fit_a_projector_the_goal_is_dragged_and_a_small_window_shows_t
         lambda: np.linalg.norm(np.array(app.status()["hand_position"]) - new_goal) < 0.01,
         ROBOT_MOVES_S,
     )
+
+    # Idle, the hand's ball is dragged freely with the mouse: the hand goes where it is pulled,
+    # in the plane facing the camera (here: to the left of the screen).
+    page.get_by_role("button", name="Stop").click()
+    app.waits.locator("the mode to show idle", page.get_by_text("Mode: idle").first, UI_REACTION_S)
+    page.get_by_role("button", name="Hand", exact=True).click()
+    app.waits.locator(
+        "the hand as the dragged handle", page.get_by_text("You drag").filter(has_text="the hand").first, UI_REACTION_S
+    )
+    hand = np.array(app.status()["hand_position"])
+    ball = _project(camera, hand, box)[0]
+    page.mouse.move(*ball)
+    page.mouse.down()
+    for s in np.linspace(0.0, 1.0, 12)[1:]:
+        page.mouse.move(ball[0] - 50.0 * s, ball[1])
+    page.mouse.up()
+    app.waits.until(
+        "the hand to follow its ball 3 cm",
+        lambda: np.linalg.norm(np.array(app.status()["hand_position"]) - hand) > 0.03,
+        ROBOT_MOVES_S,
+    )
+    moved = np.array(app.status()["hand_position"]) - hand
+    screen_right = np.cross(np.subtract(camera["look_at"], camera["position"]), camera["up"])
+    screen_right /= np.linalg.norm(screen_right)
+    assert np.dot(moved, screen_right) < -0.02, f"the hand moved {moved}, not to the left of the screen"
 
     # A small window: the view is framed again (V) so that the hand and the goal are drawn beside the panel.
     small = {"width": 900, "height": 600}

@@ -32,6 +32,8 @@ from app.teaching.ui.scene import ELLIPSOID_RADIUS, GOAL_COLOR, PALETTE, SceneVi
 from app.teaching.ui.teaching_view import ORIGIN, TeachingView
 from app.teaching.ui.texts import SHORTCUTS, STIFFNESS_LEGEND, shortcuts_markdown, status_box
 
+#: The scene's up direction (the robot base's z).
+_UP = np.array([0.0, 0.0, 1.0])
 #: Length (m) of the goal gizmo's arrows: large, so it is grabbed at the first try on a projector.
 GOAL_GIZMO_SCALE = 0.22
 #: How many stiffness ellipsoids are drawn along the predicted path.
@@ -120,137 +122,21 @@ class AppUI:
     # ===================================================================================== GUI
     def _build_gui(self) -> None:
         gui = self.server.gui
-        v = self._view
-        self._start_of_label = self._start_labels(v)
         gui.configure_theme(control_width="large", dark_mode=False, show_logo=False)
         gui.add_markdown("**SDS-RM teaching app**: drag the hand to **Record** demos, **Train**, then **Play**.")
         # A fixed-height box: a message that wraps never moves the buttons below it.
         self.status_md = gui.add_html(status_box("starting", "idle", ""))
         tabs = gui.add_tab_group()
         with tabs.add_tab("Play", viser.Icon.PLAYER_PLAY):
-            self.btn_play = gui.add_button(
-                "Play",
-                icon=viser.Icon.PLAYER_PLAY,
-                color="blue",
-                hint="Run the trained skill from the start below (space)",
-            )
-            self.btn_pause = gui.add_button(
-                "Pause", icon=viser.Icon.PLAYER_PAUSE, hint="Hold the robot where it is; press again to resume (space)"
-            )
-            self.btn_stop = gui.add_button("Stop", icon=viser.Icon.PLAYER_STOP, hint="End the playback")
-            self.start_dd = gui.add_dropdown(
-                "Start from", options=list(self._start_of_label), initial_value=start_label(v.start_choice, v.demos)
-            )
-            self.speed_dd = gui.add_dropdown(
-                "Speed",
-                options=list(config.PLAYBACK_SPEEDS),
-                initial_value=v.speed_choice,
-                hint="How fast the robot moves along the learned path, also while it plays",
-            )
-            self.drag_buttons = gui.add_button_group("Drag", options=_DRAG_TARGETS)
-            self.drag_md = gui.add_markdown("")
-            with gui.add_folder("Goal"):
-                self.goal_dd = gui.add_dropdown(
-                    "Goal preset", options=list(v.goal_presets), initial_value=DEMONSTRATED_GOAL
-                )
-                low, high = config.WORKSPACE_LOW, config.WORKSPACE_HIGH
-                self.goal_pos = gui.add_vector3(
-                    "Goal position (m)",
-                    initial_value=(0.0, 0.0, 0.0),
-                    step=0.005,
-                    min=tuple(low),
-                    max=tuple(high),
-                    hint="x forward, y left, z up, from the robot's base",
-                )
-                r = config.GOAL_ANGLE
-                self.goal_rpy = gui.add_vector3(
-                    "Goal roll, pitch, yaw (deg)",
-                    initial_value=(0.0, 0.0, 0.0),
-                    step=r.step,
-                    min=(r.low,) * 3,
-                    max=(r.high,) * 3,
-                    hint="Turns about the base's x, y and z axes, in that order",
-                )
-                self.btn_reset_goal = gui.add_button("Reset goal", hint="Back to the demonstrated goal")
-            with gui.add_folder("Push", expand_by_default=False):
-                self.push_dir = gui.add_dropdown("Push direction", options=list(_PUSH_DIRS), initial_value="+y (left)")
-                r = config.PUSH_FORCE
-                self.push_n = gui.add_slider(
-                    "Push force (N)", min=r.low, max=r.high, step=r.step, initial_value=r.default
-                )
-                self.btn_push = gui.add_button("Push", icon=viser.Icon.HAND_FINGER, hint="Push the hand (P)")
-            with gui.add_folder("Stiffness", expand_by_default=False):
-                self.cb_ellipsoids = gui.add_checkbox("Stiffness ellipsoids", initial_value=True)
-                self.legend_md = gui.add_markdown("")
-
+            self._build_play_tab()
         with tabs.add_tab("Teach", viser.Icon.HAND_GRAB):
-            self.btn_record = gui.add_button(
-                "Record",
-                icon=viser.Icon.PLAYER_RECORD,
-                color="red",
-                hint="Start recording, then drag the handle at the hand (R)",
-            )
-            self.btn_stop_recording = gui.add_button(
-                "Stop recording", icon=viser.Icon.PLAYER_STOP, hint="End the recording and save it (R)"
-            )
-            self.btn_new_skill = gui.add_button(
-                "New skill", icon=viser.Icon.PLUS, hint="Put the current demos aside (hidden) to teach another motion"
-            )
-            self.demos_md = gui.add_markdown("")
-            self.demo_dd = gui.add_dropdown("Demo", options=["(none)"], initial_value="(none)")
-            self.demo_name = gui.add_text("Demo name", initial_value="")
-            self.btn_rename = gui.add_button("Rename")
-            self.btn_hide = gui.add_button("Hide / show")
-            self.btn_delete = gui.add_button(
-                "Delete", color="red", hint="Its file goes to trash/; Undo delete brings it back"
-            )
-            self.btn_undo = gui.add_button("Undo delete", icon=viser.Icon.ARROW_BACK_UP, visible=False)
-            self.btn_save_again = gui.add_button(
-                "Save again",
-                icon=viser.Icon.DEVICE_FLOPPY,
-                visible=False,
-                hint="Write the demos that could not be saved",
-            )
-            self.upload = gui.add_upload_button(
-                "Import demos",
-                icon=viser.Icon.UPLOAD,
-                mime_type="*/*",
-                hint="A demo (.json or .npz) or a bundle exported here",
-            )
-            self.btn_export = gui.add_button("Export demos", icon=viser.Icon.DOWNLOAD)
-
+            self._build_teach_tab()
         with tabs.add_tab("Train", viser.Icon.BRAIN):
-            r = config.GAUSSIANS
-            self.sl_k = gui.add_slider(
-                "Gaussians", min=r.low, max=r.high, step=r.step, initial_value=v.train_params["n_components"]
-            )
-            r = config.GAIN
-            self.num_gain = gui.add_number(
-                "Gain k (1/s, 0 = auto)", initial_value=r.default, min=r.low, max=r.high, step=r.step
-            )
-            r = config.GOAL_STIFFNESS
-            self.sl_kp = gui.add_slider(
-                "Goal stiffness (N/m)", min=r.low, max=r.high, step=r.step, initial_value=v.train_params["k_p_goal"]
-            )
-            self.cb_autoplay = gui.add_checkbox("Play after training", initial_value=v.auto_play)
-            self.btn_train = gui.add_button(
-                "Train", icon=viser.Icon.BRAIN, color="green", hint="Learn a skill from the visible demos"
-            )
-            self.progress = gui.add_progress_bar(0.0, visible=False)
-            self.report_md = gui.add_markdown("*No skill trained yet.*")
-            with gui.add_folder("Saved skills", expand_by_default=False):
-                self.skill_dd = gui.add_dropdown("Skill", options=["(none)"], initial_value="(none)")
-                self.skill_name = gui.add_text("Skill name", initial_value="", hint="The name for Save as and Rename")
-                self.skill_buttons = gui.add_button_group("Action", options=self._SKILL_ACTIONS)
-
+            self._build_train_tab()
         with tabs.add_tab("Plots", viser.Icon.CHART_LINE):
             self.plots = PlotsPanel(gui)
-
         with tabs.add_tab("Learn", viser.Icon.SCHOOL):
-            self.cb_teach = gui.add_checkbox("Show tangent space", initial_value=True)
-            self.teach_dd = gui.add_dropdown("Space", options=["position", "orientation"], initial_value="position")
-            self.teach_md = gui.add_markdown("*Train a skill to see what SDS-RM learned.*")
-
+            self._build_learn_tab()
         with gui.add_folder("Messages", expand_by_default=False):
             self.log_md = gui.add_markdown("")
         with gui.add_folder("Keys and view", expand_by_default=False):
@@ -263,6 +149,130 @@ class AppUI:
         self._commands = {label: gui.add_command(label, description=text, hotkey=key) for key, label, text in SHORTCUTS}
 
         self._wire_gui()
+
+    def _build_play_tab(self) -> None:
+        gui, v = self.server.gui, self._view
+        self._start_of_label = self._start_labels(v)
+        self.btn_play = gui.add_button(
+            "Play",
+            icon=viser.Icon.PLAYER_PLAY,
+            color="blue",
+            hint="Run the trained skill from the start below (space)",
+        )
+        self.btn_pause = gui.add_button(
+            "Pause", icon=viser.Icon.PLAYER_PAUSE, hint="Hold the robot where it is; press again to resume (space)"
+        )
+        self.btn_stop = gui.add_button("Stop", icon=viser.Icon.PLAYER_STOP, hint="End the playback")
+        self.start_dd = gui.add_dropdown(
+            "Start from", options=list(self._start_of_label), initial_value=start_label(v.start_choice, v.demos)
+        )
+        self.speed_dd = gui.add_dropdown(
+            "Speed",
+            options=list(config.PLAYBACK_SPEEDS),
+            initial_value=v.speed_choice,
+            hint="How fast the robot moves along the learned path, also while it plays",
+        )
+        self.drag_buttons = gui.add_button_group("Drag", options=_DRAG_TARGETS)
+        self.drag_md = gui.add_markdown("")
+        with gui.add_folder("Goal"):
+            self.goal_dd = gui.add_dropdown(
+                "Goal preset", options=list(v.goal_presets), initial_value=DEMONSTRATED_GOAL
+            )
+            low, high = config.WORKSPACE_LOW, config.WORKSPACE_HIGH
+            self.goal_pos = gui.add_vector3(
+                "Goal position (m)",
+                initial_value=(0.0, 0.0, 0.0),
+                step=0.005,
+                min=tuple(low),
+                max=tuple(high),
+                hint="x forward, y left, z up, from the robot's base",
+            )
+            r = config.GOAL_ANGLE
+            self.goal_rpy = gui.add_vector3(
+                "Goal roll, pitch, yaw (deg)",
+                initial_value=(0.0, 0.0, 0.0),
+                step=r.step,
+                min=(r.low,) * 3,
+                max=(r.high,) * 3,
+                hint="Turns about the base's x, y and z axes, in that order",
+            )
+            self.btn_reset_goal = gui.add_button("Reset goal", hint="Back to the demonstrated goal")
+        with gui.add_folder("Push", expand_by_default=False):
+            self.push_dir = gui.add_dropdown("Push direction", options=list(_PUSH_DIRS), initial_value="+y (left)")
+            r = config.PUSH_FORCE
+            self.push_n = gui.add_slider("Push force (N)", min=r.low, max=r.high, step=r.step, initial_value=r.default)
+            self.btn_push = gui.add_button("Push", icon=viser.Icon.HAND_FINGER, hint="Push the hand (P)")
+        with gui.add_folder("Stiffness", expand_by_default=False):
+            self.cb_ellipsoids = gui.add_checkbox("Stiffness ellipsoids", initial_value=True)
+            self.legend_md = gui.add_markdown("")
+
+    def _build_teach_tab(self) -> None:
+        gui = self.server.gui
+        self.btn_record = gui.add_button(
+            "Record",
+            icon=viser.Icon.PLAYER_RECORD,
+            color="red",
+            hint="Start recording, then drag the handle at the hand (R)",
+        )
+        self.btn_stop_recording = gui.add_button(
+            "Stop recording", icon=viser.Icon.PLAYER_STOP, hint="End the recording and save it (R)"
+        )
+        self.btn_new_skill = gui.add_button(
+            "New skill", icon=viser.Icon.PLUS, hint="Put the current demos aside (hidden) to teach another motion"
+        )
+        self.demos_md = gui.add_markdown("")
+        self.demo_dd = gui.add_dropdown("Demo", options=["(none)"], initial_value="(none)")
+        self.demo_name = gui.add_text("Demo name", initial_value="")
+        self.btn_rename = gui.add_button("Rename")
+        self.btn_hide = gui.add_button("Hide / show")
+        self.btn_delete = gui.add_button(
+            "Delete", color="red", hint="Its file goes to trash/; Undo delete brings it back"
+        )
+        self.btn_undo = gui.add_button("Undo delete", icon=viser.Icon.ARROW_BACK_UP, visible=False)
+        self.btn_save_again = gui.add_button(
+            "Save again",
+            icon=viser.Icon.DEVICE_FLOPPY,
+            visible=False,
+            hint="Write the demos that could not be saved",
+        )
+        self.upload = gui.add_upload_button(
+            "Import demos",
+            icon=viser.Icon.UPLOAD,
+            mime_type="*/*",
+            hint="A demo (.json or .npz) or a bundle exported here",
+        )
+        self.btn_export = gui.add_button("Export demos", icon=viser.Icon.DOWNLOAD)
+
+    def _build_train_tab(self) -> None:
+        gui, v = self.server.gui, self._view
+        r = config.GAUSSIANS
+        self.sl_k = gui.add_slider(
+            "Gaussians", min=r.low, max=r.high, step=r.step, initial_value=v.train_params["n_components"]
+        )
+        r = config.GAIN
+        self.num_gain = gui.add_number(
+            "Gain k (1/s, 0 = auto)", initial_value=r.default, min=r.low, max=r.high, step=r.step
+        )
+        r = config.GOAL_STIFFNESS
+        self.sl_kp = gui.add_slider(
+            "Goal stiffness (N/m)", min=r.low, max=r.high, step=r.step, initial_value=v.train_params["k_p_goal"]
+        )
+        self.cb_autoplay = gui.add_checkbox("Play after training", initial_value=v.auto_play)
+        self.btn_train = gui.add_button(
+            "Train", icon=viser.Icon.BRAIN, color="green", hint="Learn a skill from the visible demos"
+        )
+        self.progress = gui.add_progress_bar(0.0, visible=False)
+        self.report_md = gui.add_markdown("*No skill trained yet.*")
+        with gui.add_folder("Saved skills", expand_by_default=False):
+            self.skill_dd = gui.add_dropdown("Skill", options=["(none)"], initial_value="(none)")
+            self.skill_name = gui.add_text("Skill name", initial_value="", hint="The name for Save as and Rename")
+            self.skill_buttons = gui.add_button_group("Action", options=self._SKILL_ACTIONS)
+
+    def _build_learn_tab(self) -> None:
+        gui = self.server.gui
+        self.cb_teach = gui.add_checkbox("Show tangent space", initial_value=True)
+        self.teach_dd = gui.add_dropdown("Space", options=["position", "orientation"], initial_value="position")
+        self.teach_md = gui.add_markdown("*Train a skill to see what SDS-RM learned.*")
 
     def _tell(self, event: Any, notice: Notice | None) -> None:
         """Show a notice: the status line for everyone, a toast for the tab that acted if bad."""
@@ -614,17 +624,18 @@ class AppUI:
         in a window of ``width_px`` x ``height_px`` (see :func:`app.teaching.ui.framing.frame_points`)."""
         initial = self.server.initial_camera
         start = View(np.asarray(initial.position, float), np.asarray(initial.look_at, float))
-        return frame_points(
-            self.points_to_frame(), start, np.array([0.0, 0.0, 1.0]), fov=fov, width_px=width_px, height_px=height_px
-        )
+        return frame_points(self.points_to_frame(), start, _UP, fov=fov, width_px=width_px, height_px=height_px)
 
     def _frame(self, client: Any) -> None:
         camera = client.camera
         if camera.update_timestamp == 0.0:  # the tab has not told its window's size yet
             return
-        view = self.framed_view(camera.image_width, camera.image_height, camera.fov)
+        try:
+            view = self.framed_view(camera.image_width, camera.image_height, camera.fov)
+        except ValueError:  # a window size no browser has (a forged camera message): keep the view
+            return
         with client.atomic():
-            camera.up_direction = (0.0, 0.0, 1.0)
+            camera.up_direction = _UP
             camera.position = view.position
             camera.look_at = view.look_at
 

@@ -68,7 +68,7 @@ def frame_points(
         For a window without area, or no points.
     """
     pts = np.atleast_2d(np.asarray(points, dtype=float))
-    if width_px <= 0 or height_px <= 0 or not (0.0 < fov < np.pi):
+    if not (np.isfinite(width_px) and np.isfinite(height_px) and width_px > 0 and height_px > 0 and 0.0 < fov < np.pi):
         raise ValueError(f"a view needs a window with area and a fov in (0, pi), got {width_px}x{height_px}, {fov}")
     if pts.shape[-1] != 3 or len(pts) == 0:
         raise ValueError(f"the points to frame must be an array (N, 3), N > 0, got shape {pts.shape}")
