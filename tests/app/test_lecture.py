@@ -426,6 +426,48 @@ def test_free_drag_moves_the_hand_or_the_goal_in_any_direction(app):
     np.testing.assert_allclose(s.goal_p, goal + delta)
 
 
+def test_depth_step_turns_screen_up_into_away_from_the_camera():
+    from app.teaching.ui.app_ui import depth_step
+
+    cam, look = np.array([1.0, -1.05, 0.62]), np.array([0.38, -0.3, 0.2])
+    forward = (look - cam) / np.linalg.norm(look - cam)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    screen_up = np.cross(right, forward)
+    np.testing.assert_allclose(depth_step(0.05 * screen_up, cam, look), 0.05 * forward, atol=1e-12)
+    np.testing.assert_allclose(depth_step(-0.02 * screen_up, cam, look), -0.02 * forward, atol=1e-12)
+    np.testing.assert_allclose(depth_step(0.07 * right, cam, look), np.zeros(3), atol=1e-12)  # sideways: nothing
+
+
+def test_a_shift_drag_moves_the_hand_in_depth_by_the_pointer_travel(app):
+    from types import SimpleNamespace
+
+    s, ui = app.session, app.ui
+    _frame(app)
+    cam, look = np.array([1.0, -1.05, 0.62]), np.array([0.38, -0.3, 0.2])
+    forward = (look - cam) / np.linalg.norm(look - cam)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    screen_up = np.cross(right / np.linalg.norm(right), forward)
+    client = SimpleNamespace(camera=SimpleNamespace(position=cam, look_at=look, update_timestamp=1.0))
+    start = np.array(ui.hand_handle.position)
+    pointer = start + 0.01 * right
+
+    def drag(phase: str, up: float) -> None:
+        event = SimpleNamespace(phase=phase, end_position=pointer + up * screen_up, client=client)
+        assert ui._depth_drag("Hand", event) is None
+
+    drag("start", 0.0)
+    drag("update", 0.04)
+    drag("update", 0.04)  # the pointer held still: the hand stays (no creeping away)
+    np.testing.assert_allclose(s.handle_p, start + 0.04 * forward, atol=1e-9)
+    drag("end", 0.03)
+    np.testing.assert_allclose(s.handle_p, start + 0.03 * forward, atol=1e-9)
+    # A tab that has not told its camera yet: the drag does nothing.
+    unknown = SimpleNamespace(camera=SimpleNamespace(update_timestamp=0.0))
+    assert ui._depth_drag("Hand", SimpleNamespace(phase="start", end_position=pointer, client=unknown)) is None
+    np.testing.assert_allclose(s.handle_p, start + 0.03 * forward, atol=1e-9)
+
+
 def test_a_drag_a_page_forged_is_a_warning_not_an_exception(app):
     """The drag callbacks run through the same guard as every GUI callback."""
     s, ui = app.session, app.ui

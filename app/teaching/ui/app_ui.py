@@ -54,6 +54,21 @@ _PUSH_DIRS = {
 _DRAG_TARGETS = ("Goal", "Hand")
 
 
+def depth_step(delta: np.ndarray, camera_position: np.ndarray, camera_look_at: np.ndarray) -> np.ndarray:
+    """A Shift-drag of a ball: its move (3,) in the plane facing the camera, turned into depth.
+
+    The screen-up part of ``delta`` (m) becomes a move as long away from the camera (drag up:
+    further away, drag down: nearer); the rest of the drag is dropped, so the handle keeps its
+    place on the screen while it goes in depth.
+    """
+    forward = np.subtract(camera_look_at, camera_position).astype(float)
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, _UP)
+    right /= np.linalg.norm(right)
+    screen_up = np.cross(right, forward)
+    return float(np.dot(delta, screen_up)) * forward
+
+
 def rpy_deg_to_quat(rpy: np.ndarray) -> np.ndarray:
     """Roll, pitch, yaw (deg; extrinsic x, then y, then z) to a unit quaternion ``(w, x, y, z)``."""
     x, y, z, w = Rotation.from_euler("xyz", np.asarray(rpy, float), degrees=True).as_quat()
@@ -101,6 +116,8 @@ class AppUI:
         self._last_plot = 0.0
         self._dragging_handle = False
         self._dragging_goal = False
+        #: a Shift-drag's start, per handle: where the handle and the pointer were
+        self._depth_drag_start: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self._prediction: dict[str, Any] | None = None
         self._prediction_key: Any = None
         self._prediction_busy = False
@@ -698,7 +715,7 @@ class AppUI:
         self.goal_handle.visible = goal
         what = "the goal (yellow ball)" if goal else "the hand" if hand else "nothing (the robot is busy)"
         self.drag_md.content = (
-            f"You drag **{what}**: its ball moves freely (turn the view to go in depth), "
+            f"You drag **{what}**: its ball moves freely (Shift + drag up or down: in depth), "
             "its arrows along one axis, its rings turn it."
         )
 
@@ -770,6 +787,17 @@ class AppUI:
             self._dragging_goal = event.phase != "end"
             self._run_safely(event, lambda: self.drag_by("Goal", np.subtract(event.end_position, event.start_position)))
 
+        # With Shift held, a ball goes in depth (towards or away from the camera) instead.
+        @self.hand_grab.on_drag("left", modifier="shift")
+        async def _(event: Any) -> None:
+            self._dragging_handle = event.phase != "end"
+            self._run_safely(event, lambda: self._depth_drag("Hand", event))
+
+        @self.goal_grab.on_drag("left", modifier="shift")
+        async def _(event: Any) -> None:
+            self._dragging_goal = event.phase != "end"
+            self._run_safely(event, lambda: self._depth_drag("Goal", event))
+
         @g(self.hand_handle.on_update)
         def _(event: Any) -> None:
             self._dragging_handle = event.phase != "end"
@@ -779,6 +807,25 @@ class AppUI:
         def _(event: Any) -> None:
             self._dragging_goal = event.phase != "end"
             self._tell(event, s.set_goal(self.goal_handle.position, self.goal_handle.wxyz))
+
+    def _depth_drag(self, target: str, event: Any) -> Notice | None:
+        """A Shift-drag of a ball: the handle goes in depth by as much as the pointer went up
+        since the drag began (measured from where it began, so holding still holds the handle)."""
+        handle = self.hand_handle if target == "Hand" else self.goal_handle
+        camera = event.client.camera
+        if camera.update_timestamp == 0.0:  # no camera known yet for that tab: no depth either
+            return None
+        if event.phase == "start" or target not in self._depth_drag_start:
+            self._depth_drag_start[target] = (np.array(handle.position, float), np.array(event.end_position, float))
+        handle_start, pointer_start = self._depth_drag_start[target]
+        step = depth_step(
+            np.subtract(event.end_position, pointer_start),
+            np.asarray(camera.position, float),
+            np.asarray(camera.look_at, float),
+        )
+        if event.phase == "end":
+            self._depth_drag_start.pop(target, None)
+        return self.drag_by(target, handle_start + step - np.asarray(handle.position, float))
 
     def drag_by(self, target: str, delta: np.ndarray) -> Notice | None:
         """Move the hand or the goal handle by ``delta`` (m), as a free drag of its ball does.
