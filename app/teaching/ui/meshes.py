@@ -4,8 +4,8 @@ The Panda's ``.dae`` visuals are 59 meshes with about 135 000 triangles. A lapto
 graphics card (and Chromium's software WebGL) pays for every mesh and every triangle in every
 frame, so the scene draws fewer of both: :func:`merge_by_material` joins the meshes of a link that
 share a material (colour), and :func:`simplify_mesh` merges the vertices that fall into one cube
-of ``cell`` metres into their mean and drops the triangles that collapse. Edges move by less than
-one cell, so at a few millimetres the arm looks the same from where a class sees it.
+of ``cell`` metres into their mean and drops the triangles that collapse. No vertex moves by more
+than a cell's diagonal, so at a few millimetres the arm looks the same from where a class sees it.
 """
 
 from __future__ import annotations
