@@ -26,7 +26,7 @@ from app.teaching.session import DEMONSTRATED_GOAL, Frame, Notice, Session, Sess
 from app.teaching.tangent_space import EXPLANATION, teaching_data
 from app.teaching.text import md
 from app.teaching.training import format_report
-from app.teaching.ui.framing import View, frame_points
+from app.teaching.ui.framing import View, camera_basis, frame_points
 from app.teaching.ui.plots import PlotsPanel
 from app.teaching.ui.scene import ELLIPSOID_RADIUS, GOAL_COLOR, PALETTE, SceneView
 from app.teaching.ui.teaching_view import ORIGIN, TeachingView
@@ -61,11 +61,7 @@ def depth_step(delta: np.ndarray, camera_position: np.ndarray, camera_look_at: n
     further away, drag down: nearer); the rest of the drag is dropped, so the handle keeps its
     place on the screen while it goes in depth.
     """
-    forward = np.subtract(camera_look_at, camera_position).astype(float)
-    forward /= np.linalg.norm(forward)
-    right = np.cross(forward, _UP)
-    right /= np.linalg.norm(right)
-    screen_up = np.cross(right, forward)
+    forward, _, screen_up = camera_basis(camera_position, camera_look_at, _UP)
     return float(np.dot(delta, screen_up)) * forward
 
 

@@ -27,6 +27,18 @@ class View:
     look_at: np.ndarray
 
 
+def camera_basis(
+    position: np.ndarray, look_at: np.ndarray, up: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The unit directions (3,) a camera at ``position`` looking at ``look_at`` sees as forward,
+    right and up on the screen (``up`` is the world's up direction)."""
+    forward = np.subtract(look_at, position).astype(float)
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    return forward, right, np.cross(right, forward)
+
+
 def frame_points(
     points: np.ndarray,
     initial: View,
@@ -73,10 +85,7 @@ def frame_points(
     if pts.shape[-1] != 3 or len(pts) == 0:
         raise ValueError(f"the points to frame must be an array (N, 3), N > 0, got shape {pts.shape}")
     position, look_at = (np.asarray(v, dtype=float) for v in (initial.position, initial.look_at))
-    forward = (look_at - position) / np.linalg.norm(look_at - position)
-    right = np.cross(forward, up)
-    right /= np.linalg.norm(right)
-    true_up = np.cross(right, forward)
+    forward, right, true_up = camera_basis(position, look_at, up)
     # Normalised device x runs from -1 (left edge) to +1; the panel starts at x_panel.
     free = max(width_px - panel_px, width_px / 3.0)
     x_panel = -1.0 + 2.0 * free / width_px
