@@ -175,11 +175,18 @@ def test_projector_controls_mouse_drags_of_goal_and_hand_and_a_small_window(app,
     # A small window: the view is framed again (V) so that the hand and the goal are drawn beside the panel.
     small = {"width": 900, "height": 600}
     page.set_viewport_size(small)
+
+    def camera_of_small_window():
+        cams = [c for c in app.status()["cameras"] if c and abs(c["aspect"] - 1.5) < 0.01]
+        return cams and cams[0]
+
+    # V frames the view for the window size the server knows: wait until the tab has told it.
+    unframed = app.waits.until("the tab to report its 900x600 window", camera_of_small_window, UI_REACTION_S)
     page.keyboard.press("v")
 
     def framed_camera():
-        cams = [c for c in app.status()["cameras"] if c and abs(c["aspect"] - 1.5) < 0.01]
-        return cams and cams[0]["position"] != camera["position"] and cams[0]
+        cam = camera_of_small_window()
+        return cam and cam["position"] != unframed["position"] and cam
 
     camera_small = app.waits.until("the view framed for a 900x600 window", framed_camera, UI_REACTION_S)
     st = app.status()

@@ -13,8 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Width (px) of the panel with viser's ``control_width="large"`` (24 em of 16 px).
-PANEL_WIDTH_PX = 384.0
+#: Width (px) the panel covers from the window's right edge with viser's ``control_width="large"``:
+#: the panel's 24 em of 16 px and its 15 px gap to the edge (measured in Chromium).
+PANEL_WIDTH_PX = 384.0 + 15.0
 #: Room (fraction of the free width and of the height) kept around the framed points.
 MARGIN = 0.08
 
