@@ -1,6 +1,7 @@
 """End to end, what a teacher needs in front of a class: the common controls fit a 1280x720
 projector, the goal is dragged with the mouse on its handle during playback and the robot goes
-there, the hand's ball is dragged freely with the mouse, a 900x600 window still shows the hand
+there, the hand's ball is dragged freely with the mouse (and in depth with Shift), a 900x600
+window still shows the hand
 and the goal beside the panel, and an open tab comes back by itself after the server restarts,
 with the trained skill.
 
@@ -73,6 +74,24 @@ def _project(camera: dict, points: np.ndarray, box: dict) -> np.ndarray:
     return np.stack([box["x"] + (x_ndc + 1) / 2 * box["width"], box["y"] + (1 - y_ndc) / 2 * box["height"]], axis=1)
 
 
+#: Pointer moves in a drag: each one waits for the software renderer, so a few, enough for the
+#: drag to be seen as one.
+DRAG_MOVES = 4
+
+
+def _drag(page, start: np.ndarray, end: np.ndarray, *, shift: bool = False) -> None:
+    """A real mouse drag from ``start`` to ``end`` (page px), with Shift held if ``shift``."""
+    page.mouse.move(*start)
+    if shift:
+        page.keyboard.down("Shift")
+    page.mouse.down()
+    for s in np.linspace(0.0, 1.0, DRAG_MOVES + 1)[1:]:
+        page.mouse.move(*(start + s * (np.asarray(end) - start)))
+    page.mouse.up()
+    if shift:
+        page.keyboard.up("Shift")
+
+
 def _quat_matrix(q) -> np.ndarray:
     w, x, y, z = q
     return np.array(
@@ -129,11 +148,7 @@ def test_projector_controls_mouse_drags_of_goal_and_hand_and_a_small_window(app,
             best = (score, axis, px)
     assert best is not None, "no axis of the goal gizmo is drawn where the mouse can reach it"
     _, axis, px = best
-    page.mouse.move(*px[1])
-    page.mouse.down()
-    for s in np.linspace(0.0, 1.0, 12)[1:]:
-        page.mouse.move(*(px[1] + s * (px[2] - px[1])))
-    page.mouse.up()
+    _drag(page, px[1], px[2])
 
     def moved() -> bool:
         return float(np.dot(np.array(app.status()["goal_position"]) - goal, axis)) > 0.04
@@ -157,11 +172,7 @@ def test_projector_controls_mouse_drags_of_goal_and_hand_and_a_small_window(app,
     )
     hand = np.array(app.status()["hand_position"])
     ball = _project(camera, hand, box)[0]
-    page.mouse.move(*ball)
-    page.mouse.down()
-    for s in np.linspace(0.0, 1.0, 12)[1:]:
-        page.mouse.move(ball[0] - 50.0 * s, ball[1])
-    page.mouse.up()
+    _drag(page, ball, ball - [50.0, 0.0])
     app.waits.until(
         "the hand to follow its ball 3 cm",
         lambda: np.linalg.norm(np.array(app.status()["hand_position"]) - hand) > 0.03,
@@ -171,6 +182,20 @@ def test_projector_controls_mouse_drags_of_goal_and_hand_and_a_small_window(app,
     screen_right = np.cross(np.subtract(camera["look_at"], camera["position"]), camera["up"])
     screen_right /= np.linalg.norm(screen_right)
     assert np.dot(moved, screen_right) < -0.02, f"the hand moved {moved}, not to the left of the screen"
+
+    # With Shift held, dragging the ball up sends the hand away from the camera, in depth.
+    hand = np.array(app.status()["hand_position"])
+    ball = _project(camera, hand, box)[0]
+    _drag(page, ball, ball - [0.0, 40.0], shift=True)
+    forward = np.subtract(camera["look_at"], camera["position"])
+    forward /= np.linalg.norm(forward)
+    app.waits.until(
+        "the hand to go 2 cm away from the camera (Shift + drag up)",
+        lambda: np.dot(np.array(app.status()["hand_position"]) - hand, forward) > 0.02,
+        ROBOT_MOVES_S,
+    )
+    moved = np.array(app.status()["hand_position"]) - hand
+    assert abs(np.dot(moved, screen_right)) < 0.01, f"a depth drag moved the hand sideways: {moved}"
 
     # A small window: the view is framed again (V) so that the hand and the goal are drawn beside the panel.
     small = {"width": 900, "height": 600}
