@@ -1,9 +1,8 @@
 """End to end, what a teacher needs in front of a class: the common controls fit a 1280x720
 projector, the goal is dragged with the mouse on its handle during playback and the robot goes
 there, the hand's ball is dragged freely with the mouse (and in depth with Shift), a 900x600
-window still shows the hand
-and the goal beside the panel, and an open tab comes back by itself after the server restarts,
-with the trained skill.
+window still shows the hand and the goal beside the panel, and an open tab comes back by itself
+after the server restarts, with the trained skill.
 
 This module has its own app (``conftest.py``): the last test restarts it.
 """
