@@ -210,7 +210,8 @@ def test_projector_controls_mouse_drags_of_goal_and_hand_and_a_small_window(app,
 
     def framed_camera():
         cam = camera_of_small_window()
-        return cam and cam["position"] != unframed["position"] and cam
+        # Moved by more than the rounding of a camera the tab reports again unchanged.
+        return cam and np.linalg.norm(np.subtract(cam["position"], unframed["position"])) > 1e-3 and cam
 
     camera_small = app.waits.until("the view framed for a 900x600 window", framed_camera, UI_REACTION_S)
     st = app.status()
