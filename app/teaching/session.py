@@ -896,7 +896,8 @@ class Session:
 
         Keys: ``mode``, ``demos`` and ``visible_demos`` (counts), ``skill_trained``, ``skill``
         (the name of the skill in memory, or None), ``skill_saved``, ``skills`` (saved skills, count),
-        ``sim_time`` (s), ``hand_position`` (m, base frame), ``goal_position`` (m) and
+        ``sim_time`` (s), ``hand_position`` (m, base frame), ``handle_position`` (m: the hand
+        handle, which the hand follows when it is dragged), ``goal_position`` (m) and
         ``goal_orientation`` (``w, x, y, z``), None before a skill, ``paused``, ``speed`` (skill
         seconds per second), ``frame_rate`` (Hz), ``realtime_factor``, ``notice`` (the last
         message: ``id``, ``level``, ``text``, or None).
@@ -915,6 +916,7 @@ class Session:
                 "skills": len(self.skill_records),
                 "sim_time": float(self.sim.time),
                 "hand_position": [float(v) for v in p],
+                "handle_position": [float(v) for v in self._jog.handle_p],
                 "goal_position": None if goal_p is None else [float(v) for v in goal_p],
                 "goal_orientation": None if goal_q is None else [float(v) for v in goal_q],
                 "paused": self.paused,

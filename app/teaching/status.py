@@ -7,7 +7,8 @@ reader never sees half a file) with one JSON object::
     {"format": 1, "pid": 1234, "url": "http://127.0.0.1:8080", "wall_time": 1765853000.0,
      "clients": 1, "mode": "playing", "demos": 3, "visible_demos": 3, "skill_trained": true,
      "skill": "skill 1", "skill_saved": true, "skills": 1,
-     "sim_time": 12.3, "hand_position": [0.41, -0.12, 0.33], "goal_position": [0.47, 0.19, 0.15],
+     "sim_time": 12.3, "hand_position": [0.41, -0.12, 0.33], "handle_position": [0.41, -0.12, 0.33],
+     "goal_position": [0.47, 0.19, 0.15],
      "paused": false, "speed": 1.0, "cameras": [{"position": [1.0, -1.05, 0.62], "look_at": [0.38, -0.3, 0.2],
      "up": [0.0, 0.0, 1.0], "fov": 1.3, "aspect": 1.78}], "frame_rate": 44.8,
      "realtime_factor": 1.0, "notice": {"id": 7, "level": "info", "text": "Playing from first demo"}}

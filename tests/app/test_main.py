@@ -1,5 +1,6 @@
 """The command line and the app assembly (server, session, UI) without a browser."""
 
+import numpy as np
 import pytest
 from bounds import JOB_S
 
@@ -68,6 +69,12 @@ def test_status_file_reports_state_and_goes_away(tmp_path):
         app.status_file.write_once()
         doc = json.loads(status.read_text())
         assert doc["visible_demos"] == 2 and doc["notice"]["text"].startswith("Hid")
+        # The hand's handle is where the user put it; the hand (no loop running here) has not moved.
+        p, q = app.session.hand_pose()
+        assert app.session.set_handle(p + [0.0, 0.05, 0.0], q) is None  # accepted
+        app.status_file.write_once()
+        doc = json.loads(status.read_text())
+        assert np.allclose(doc["handle_position"], p + [0.0, 0.05, 0.0]) and np.allclose(doc["hand_position"], p)
     finally:
         app.stop()
     assert not status.exists()

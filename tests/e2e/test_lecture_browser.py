@@ -58,13 +58,24 @@ def _train(page, app) -> None:
     app.waits.locator("the training result", page.get_by_text("Trained:").first, TRAINED_S)
 
 
-def _project(camera: dict, points: np.ndarray, box: dict) -> np.ndarray:
-    """Pixel coordinates (page) of world points seen by a viser camera drawn in ``box``."""
+def _tab_camera(status: dict) -> dict:
+    """The camera of the first tab that has reported one."""
+    return next(c for c in status["cameras"] if c)
+
+
+def _camera_basis(camera: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Forward, right and up on the screen (3,) of a viser camera, worked out here on their own."""
     c, look, up = (np.asarray(camera[k], float) for k in ("position", "look_at", "up"))
     forward = (look - c) / np.linalg.norm(look - c)
     right = np.cross(forward, up)
     right /= np.linalg.norm(right)
-    true_up = np.cross(right, forward)
+    return forward, right, np.cross(right, forward)
+
+
+def _project(camera: dict, points: np.ndarray, box: dict) -> np.ndarray:
+    """Pixel coordinates (page) of world points seen by a viser camera drawn in ``box``."""
+    forward, right, true_up = _camera_basis(camera)
+    c = np.asarray(camera["position"], float)
     d = np.atleast_2d(points) - c
     z = d @ forward
     t = np.tan(camera["fov"] / 2.0)
@@ -127,7 +138,7 @@ def test_projector_controls_mouse_drags_of_goal_and_hand_and_a_small_window(app,
     app.waits.locator("the mode to show playing", page.get_by_text("Mode: playing").first, UI_REACTION_S)
     app.waits.until("the tab's camera in the status", lambda: any(app.status()["cameras"]), UI_REACTION_S)
     st = app.status()
-    camera = next(c for c in st["cameras"] if c)
+    camera = _tab_camera(st)
     goal = np.array(st["goal_position"])
     box = page.locator("canvas").first.bounding_box()
     panel_left = page.get_by_role("tab", name="Play").bounding_box()["x"]
@@ -169,8 +180,9 @@ def test_projector_controls_mouse_drags_of_goal_and_hand_and_a_small_window(app,
     app.waits.locator(
         "the hand as the dragged handle", page.get_by_text("You drag").filter(has_text="the hand").first, UI_REACTION_S
     )
-    hand = np.array(app.status()["hand_position"])
-    ball = _project(camera, hand, box)[0]
+    st = app.status()
+    hand, camera = np.array(st["hand_position"]), _tab_camera(st)
+    ball = _project(camera, np.array(st["handle_position"]), box)[0]
     _drag(page, ball, ball - [50.0, 0.0])
     app.waits.until(
         "the hand to follow its ball 3 cm",
@@ -178,16 +190,19 @@ def test_projector_controls_mouse_drags_of_goal_and_hand_and_a_small_window(app,
         ROBOT_MOVES_S,
     )
     moved = np.array(app.status()["hand_position"]) - hand
-    screen_right = np.cross(np.subtract(camera["look_at"], camera["position"]), camera["up"])
-    screen_right /= np.linalg.norm(screen_right)
+    forward, screen_right, _ = _camera_basis(camera)
     assert np.dot(moved, screen_right) < -0.02, f"the hand moved {moved}, not to the left of the screen"
 
     # With Shift held, dragging the ball up sends the hand away from the camera, in depth.
-    hand = np.array(app.status()["hand_position"])
-    ball = _project(camera, hand, box)[0]
+    def hand_at_ball():
+        st = app.status()
+        return np.linalg.norm(np.subtract(st["hand_position"], st["handle_position"])) < 0.005 and st
+
+    st = app.waits.until("the hand to reach its ball", hand_at_ball, ROBOT_MOVES_S)
+    hand, camera = np.array(st["hand_position"]), _tab_camera(st)
+    ball = _project(camera, np.array(st["handle_position"]), box)[0]
     _drag(page, ball, ball - [0.0, 40.0], shift=True)
-    forward = np.subtract(camera["look_at"], camera["position"])
-    forward /= np.linalg.norm(forward)
+    forward, screen_right, _ = _camera_basis(camera)
     app.waits.until(
         "the hand to go 2 cm away from the camera (Shift + drag up)",
         lambda: np.dot(np.array(app.status()["hand_position"]) - hand, forward) > 0.02,
