@@ -190,7 +190,7 @@ def test_projector_controls_mouse_drags_of_goal_and_hand_and_a_small_window(app,
         ROBOT_MOVES_S,
     )
     moved = np.array(app.status()["hand_position"]) - hand
-    forward, screen_right, _ = _camera_basis(camera)
+    _, screen_right, _ = _camera_basis(camera)
     assert np.dot(moved, screen_right) < -0.02, f"the hand moved {moved}, not to the left of the screen"
 
     # With Shift held, dragging the ball up sends the hand away from the camera, in depth.
