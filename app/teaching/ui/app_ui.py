@@ -28,12 +28,10 @@ from app.teaching.text import md
 from app.teaching.training import format_report
 from app.teaching.ui.framing import View, camera_basis, frame_points
 from app.teaching.ui.plots import PlotsPanel
-from app.teaching.ui.scene import ELLIPSOID_RADIUS, GOAL_COLOR, PALETTE, SceneView
+from app.teaching.ui.scene import ELLIPSOID_RADIUS, GOAL_COLOR, PALETTE, UP, SceneView
 from app.teaching.ui.teaching_view import ORIGIN, TeachingView
 from app.teaching.ui.texts import SHORTCUTS, STIFFNESS_LEGEND, shortcuts_markdown, status_box
 
-#: The scene's up direction (the robot base's z).
-_UP = np.array([0.0, 0.0, 1.0])
 #: Length (m) of the goal gizmo's arrows: large, so it is grabbed at the first try on a projector.
 GOAL_GIZMO_SCALE = 0.22
 #: How many stiffness ellipsoids are drawn along the predicted path.
@@ -61,7 +59,7 @@ def depth_step(delta: np.ndarray, camera_position: np.ndarray, camera_look_at: n
     further away, drag down: nearer); the rest of the drag is dropped, so the handle keeps its
     place on the screen while it goes in depth.
     """
-    forward, _, screen_up = camera_basis(camera_position, camera_look_at, _UP)
+    forward, _, screen_up = camera_basis(camera_position, camera_look_at, UP)
     return float(np.dot(delta, screen_up)) * forward
 
 
@@ -637,7 +635,7 @@ class AppUI:
         in a window of ``width_px`` x ``height_px`` (see :func:`app.teaching.ui.framing.frame_points`)."""
         initial = self.server.initial_camera
         start = View(np.asarray(initial.position, float), np.asarray(initial.look_at, float))
-        return frame_points(self.points_to_frame(), start, _UP, fov=fov, width_px=width_px, height_px=height_px)
+        return frame_points(self.points_to_frame(), start, UP, fov=fov, width_px=width_px, height_px=height_px)
 
     def _frame(self, client: Any) -> None:
         camera = client.camera
@@ -648,7 +646,7 @@ class AppUI:
         except ValueError:  # a window size no browser has (a forged camera message): keep the view
             return
         with client.atomic():
-            camera.up_direction = _UP
+            camera.up_direction = UP
             camera.position = view.position
             camera.look_at = view.look_at
 

@@ -18,6 +18,9 @@ from app.teaching.storage import Demo
 from app.teaching.ui.meshes import DISPLAY_CELL_M, merge_by_material, simplify_mesh
 from sdsrm.manifolds import quat_from_matrix, quat_multiply, quat_to_matrix
 
+#: The scene's up direction: the robot base's z (the cameras and the framing use it too).
+UP = np.array([0.0, 0.0, 1.0])
+
 #: Demo colours (RGB), cycled.
 PALETTE = [
     (31, 119, 180),
@@ -147,7 +150,7 @@ class SceneView:
     def __init__(self, server: viser.ViserServer, urdf: Any, objects: Sequence[Any]) -> None:
         self.server = server
         sc = server.scene
-        sc.set_up_direction("+z")
+        sc.set_up_direction(UP)
         self.robot = RobotMeshes(server, urdf)
         self._attached: list[tuple[Any, Any]] = []
         for obj in objects:
